@@ -1,0 +1,370 @@
+//! The two hierarchical controllers: shared high (kinematic) and medium (flatness) levels, and
+//! either the switched (sliding mode + PI) or the average (flatness + sigma-delta) low level.
+//! Both are designed from the nominal parameters only.
+//!
+//! Discretisation choices the paper leaves open (DESIGN.md §5):
+//! - integrals are explicit rectangles: the value used at tick k is Σ_{m<k} e_m·T_level;
+//! - ω̇*, v̇*, v̈* and the measured v̇ come from dirty derivatives (see [`derivative`]) at the
+//!   rate of the level that uses them; ω̇* may instead be analytic ([`OmegaRefDot::Analytic`]);
+//! - ϑ is clamped to [0, E_nominal] and u_av to [0, 1]; the integral of a clamped level is
+//!   frozen while it is clamped (anti-windup);
+//! - a non-finite measurement or command latches the safe state (u = 0 on both converters)
+//!   until [`Controller::reset`]; it is counted and flagged.
+
+use super::average::{duty, DutyCoef, SigmaDelta};
+use super::derivative::{DerivCoef, DirtyDerivative};
+use super::{flatness, kinematic, switched};
+use crate::error::{positive, Result};
+use crate::params::{AverageGains, DerivativeConfig, OmegaRefDot, Params, Robot, SwitchedGains, UpperGains};
+use crate::plant::PlantState;
+use crate::pose::Pose;
+use crate::runtime::rates::{Level, RateCounters, RateGroups};
+use crate::trajectory::RefSample;
+
+/// Which low level (and gain set) the hierarchy uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ControllerKind {
+    /// Sliding mode + PI on the converter (the paper's contribution).
+    #[default]
+    Switched,
+    /// Average flatness control + sigma-delta (the paper's baseline, its ref. [7]).
+    Average,
+}
+
+/// Everything a controller is built from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerConfig {
+    /// Which hierarchy.
+    pub kind: ControllerKind,
+    /// Nominal parameters the controller is designed from (never the perturbed plant values).
+    pub nominal: Params,
+    /// Gains used when `kind` is switched.
+    pub switched: SwitchedGains,
+    /// Gains used when `kind` is average.
+    pub average: AverageGains,
+    /// Derivative options.
+    pub derivatives: DerivativeConfig,
+    /// Rate group layout.
+    pub rates: RateGroups,
+    /// Base rate, Hz.
+    pub rate_hz: f64,
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        Self {
+            kind: ControllerKind::Switched,
+            nominal: Params::default(),
+            switched: SwitchedGains::default(),
+            average: AverageGains::default(),
+            derivatives: DerivativeConfig::default(),
+            rates: RateGroups::default(),
+            rate_hz: 50_000.0,
+        }
+    }
+}
+
+/// What the controller reads each tick. Index 0 = right, 1 = left.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Measurement {
+    /// Robot pose.
+    pub pose: Pose,
+    /// Wheel speeds ω_j, rad/s.
+    pub omega: [f64; 2],
+    /// Converter output voltages v_j, V.
+    pub v: [f64; 2],
+    /// Inductor currents i_j, A.
+    pub i: [f64; 2],
+}
+
+impl From<&PlantState> for Measurement {
+    #[inline]
+    fn from(s: &PlantState) -> Self {
+        Self { pose: s.pose, omega: s.omega, v: s.v, i: s.i }
+    }
+}
+
+impl Measurement {
+    #[inline]
+    fn is_finite(&self) -> bool {
+        // One sum is finite iff every term is (barring overflow, which is itself a fault).
+        let p = self.pose;
+        (p.x + p.y + p.phi + self.omega[0] + self.omega[1] + self.v[0] + self.v[1] + self.i[0] + self.i[1])
+            .is_finite()
+    }
+}
+
+/// Saturation bit: ϑ_r clamped.
+pub const SAT_THETA_R: u8 = 1;
+/// Saturation bit: ϑ_l clamped.
+pub const SAT_THETA_L: u8 = 2;
+/// Saturation bit: u_av,r clamped.
+pub const SAT_DUTY_R: u8 = 4;
+/// Saturation bit: u_av,l clamped.
+pub const SAT_DUTY_L: u8 = 8;
+
+/// Every signal the controller produced on the last tick (levels that did not run hold theirs).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Signals {
+    /// Tracking errors e1, e2, e3 of eq. 4.
+    pub e: [f64; 3],
+    /// Wheel speed references ω_j* (eq. 8–9), rad/s.
+    pub omega_ref: [f64; 2],
+    /// ω̇_j* used by the medium level, rad/s².
+    pub omega_ref_dot: [f64; 2],
+    /// Voltage references ϑ_j = v_j* (eq. 19, clamped to [0, E]), V.
+    pub theta: [f64; 2],
+    /// Switched: reference current i*_j (A). Average: duty u_av,j ∈ [0, 1].
+    pub low: [f64; 2],
+    /// Switch states u_j ∈ {0, 1}.
+    pub u: [f64; 2],
+    /// Saturation bits (`SAT_*`).
+    pub saturation: u8,
+    /// Safe state latched.
+    pub fault: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Design {
+    kind: ControllerKind,
+    robot: Robot,
+    upper: UpperGains,
+    alpha: f64,
+    kp_w: f64,
+    ki_w: f64,
+    zeta: [f64; 2],
+    phi: [f64; 2],
+    e_max: [f64; 2],
+    c: [f64; 2],
+    inv_r: [f64; 2],
+    kp_v: f64,
+    ki_v: f64,
+    hysteresis: f64,
+    duty: [DutyCoef; 2],
+    betas: (f64, f64, f64),
+    analytic: bool,
+    coef_m: DerivCoef,
+    coef_l: DerivCoef,
+    dt_m: f64,
+    dt_l: f64,
+    rates: RateGroups,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct WheelState {
+    int_w: f64,
+    d_wref: DirtyDerivative,
+    int_v: f64,
+    d_vref: DirtyDerivative,
+    d_vref_dot: DirtyDerivative,
+    d_v: DirtyDerivative,
+    sd: SigmaDelta,
+}
+
+/// A hierarchical controller: allocation-free, panic-free, constant work per [`update`].
+///
+/// [`update`]: Controller::update
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Controller {
+    d: Design,
+    counters: RateCounters,
+    w: [WheelState; 2],
+    out: Signals,
+    faults: u32,
+}
+
+impl Controller {
+    /// Designs the controller from `cfg` (validates everything).
+    pub fn new(cfg: &ControllerConfig) -> Result<Self> {
+        let p = Params::new(cfg.nominal.robot, cfg.nominal.motor, cfg.nominal.buck)?;
+        let sw = SwitchedGains::new(
+            cfg.switched.upper,
+            cfg.switched.kp,
+            cfg.switched.ki,
+            cfg.switched.hysteresis,
+        )?;
+        let av = AverageGains::new(cfg.average.upper, cfg.average.a2, cfg.average.xi2, cfg.average.wn2)?;
+        let der = DerivativeConfig::new(cfg.derivatives.td, cfg.derivatives.omega_ref_dot)?;
+        let rates = RateGroups::new(cfg.rates.divisor, cfg.rates.phase)?;
+        let dt = 1.0 / positive("rate_hz", cfg.rate_hz)?;
+        let upper = match cfg.kind {
+            ControllerKind::Switched => sw.upper,
+            ControllerKind::Average => av.upper,
+        };
+        let (kp_w, ki_w) = upper.kp_ki();
+        let dt_m = rates.period(Level::Medium, dt);
+        let dt_l = rates.period(Level::Low, dt);
+        let d = Design {
+            kind: cfg.kind,
+            robot: p.robot,
+            upper,
+            alpha: upper.alpha(),
+            kp_w,
+            ki_w,
+            zeta: [p.motor[0].zeta(), p.motor[1].zeta()],
+            phi: [p.motor[0].phi(), p.motor[1].phi()],
+            e_max: [p.buck[0].e, p.buck[1].e],
+            c: [p.buck[0].c, p.buck[1].c],
+            inv_r: [1.0 / p.buck[0].r, 1.0 / p.buck[1].r],
+            kp_v: sw.kp,
+            ki_v: sw.ki,
+            hysteresis: sw.hysteresis,
+            duty: core::array::from_fn(|j| DutyCoef::new(p.buck[j].l, p.buck[j].c, p.buck[j].r, p.buck[j].e)),
+            betas: av.betas(),
+            analytic: der.omega_ref_dot == OmegaRefDot::Analytic,
+            coef_m: DerivCoef::new(der.td, dt_m),
+            coef_l: DerivCoef::new(der.td, dt_l),
+            dt_m,
+            dt_l,
+            rates,
+        };
+        Ok(Self {
+            d,
+            counters: RateCounters::new(&rates),
+            w: Default::default(),
+            out: Signals::default(),
+            faults: 0,
+        })
+    }
+
+    /// Back to the initial state (clears the fault latch, keeps the fault count).
+    pub fn reset(&mut self) {
+        self.counters = RateCounters::new(&self.d.rates);
+        self.w = Default::default();
+        self.out = Signals::default();
+    }
+
+    /// How many times the safe state was entered (a non-finite measurement or command).
+    pub fn fault_count(&self) -> u32 {
+        self.faults
+    }
+
+    /// The hierarchy.
+    pub fn kind(&self) -> ControllerKind {
+        self.d.kind
+    }
+
+    /// The last tick's signals.
+    pub fn signals(&self) -> &Signals {
+        &self.out
+    }
+
+    /// One base tick: runs the levels whose rate group fires and returns the switch states with
+    /// every intermediate signal. `reference` is the reference robot's pose and `refs` its
+    /// velocities at this tick.
+    #[inline]
+    pub fn update(&mut self, m: &Measurement, reference: &Pose, refs: &RefSample) -> Signals {
+        if self.out.fault {
+            return self.out;
+        }
+        if !m.is_finite() {
+            return self.trip();
+        }
+        let d = &self.d;
+        let fire = self.counters.tick(&d.rates);
+        let mut s = self.out;
+        let g = &d.upper;
+
+        if fire[Level::High as usize] {
+            s.e = kinematic::errors(&m.pose, reference, g.k2, d.alpha);
+            s.omega_ref = kinematic::wheel_speed_refs(s.e, refs.v, refs.w, g.k1, g.k2, g.k3, &d.robot);
+            if d.analytic {
+                let (v, w) = kinematic::body_velocity(m.omega, &d.robot);
+                let e_dot = kinematic::error_rates(s.e, v, w, refs.v, refs.w, g.k2, d.alpha);
+                s.omega_ref_dot = kinematic::wheel_speed_ref_rates(
+                    s.e, e_dot, refs.v, refs.v_dot, refs.w_dot, g.k1, g.k2, g.k3, &d.robot,
+                );
+            }
+        }
+
+        if fire[Level::Medium as usize] {
+            for j in 0..2 {
+                let w = &mut self.w[j];
+                if !d.analytic {
+                    s.omega_ref_dot[j] = w.d_wref.update(s.omega_ref[j], &d.coef_m);
+                }
+                let raw = flatness::voltage(
+                    m.omega[j],
+                    s.omega_ref[j],
+                    s.omega_ref_dot[j],
+                    w.int_w,
+                    d.zeta[j],
+                    d.phi[j],
+                    d.kp_w,
+                    d.ki_w,
+                );
+                let theta = raw.clamp(0.0, d.e_max[j]);
+                let bit = SAT_THETA_R << j;
+                if theta != raw {
+                    s.saturation |= bit;
+                } else {
+                    s.saturation &= !bit;
+                    w.int_w += (m.omega[j] - s.omega_ref[j]) * d.dt_m;
+                }
+                s.theta[j] = theta;
+            }
+        }
+
+        let low = fire[Level::Low as usize];
+        for j in 0..2 {
+            let w = &mut self.w[j];
+            match d.kind {
+                ControllerKind::Switched => {
+                    if low {
+                        let vd = w.d_vref.update(s.theta[j], &d.coef_l);
+                        let i_ref = switched::current_ref(
+                            m.v[j], s.theta[j], vd, w.int_v, d.c[j], d.inv_r[j], d.kp_v, d.ki_v,
+                        );
+                        s.u[j] = switched::switch(m.i[j] - i_ref, d.hysteresis, s.u[j]);
+                        s.low[j] = i_ref;
+                        w.int_v += (s.theta[j] - m.v[j]) * d.dt_l;
+                    }
+                }
+                ControllerKind::Average => {
+                    if low {
+                        let vd = w.d_vref.update(s.theta[j], &d.coef_l);
+                        let vdd = w.d_vref_dot.update(vd, &d.coef_l);
+                        let v_dot = w.d_v.update(m.v[j], &d.coef_l);
+                        let raw = duty(m.v[j], v_dot, s.theta[j], vd, vdd, w.int_v, &d.duty[j], d.betas);
+                        let ua = raw.clamp(0.0, 1.0);
+                        let bit = SAT_DUTY_R << j;
+                        if ua != raw {
+                            s.saturation |= bit;
+                        } else {
+                            s.saturation &= !bit;
+                            w.int_v += (m.v[j] - s.theta[j]) * d.dt_l;
+                        }
+                        s.low[j] = ua;
+                    }
+                    // The modulator runs at the base rate whatever the low level's rate.
+                    s.u[j] = w.sd.step(s.low[j]);
+                }
+            }
+        }
+
+        let check = s.e[0]
+            + s.e[1]
+            + s.e[2]
+            + s.omega_ref[0]
+            + s.omega_ref[1]
+            + s.omega_ref_dot[0]
+            + s.omega_ref_dot[1]
+            + s.theta[0]
+            + s.theta[1]
+            + s.low[0]
+            + s.low[1];
+        if !check.is_finite() {
+            return self.trip();
+        }
+        self.out = s;
+        s
+    }
+
+    #[cold]
+    fn trip(&mut self) -> Signals {
+        self.faults = self.faults.saturating_add(1);
+        self.out.u = [0.0; 2];
+        self.out.fault = true;
+        self.out
+    }
+}

@@ -1,0 +1,168 @@
+//! High level: kinematic tracking control of the robot (eq. 4, 5, 8, 9).
+
+use crate::math::sin_cos;
+use crate::params::Robot;
+use crate::pose::Pose;
+
+/// Tracking errors of eq. 4, with α = 1/K3:
+/// e1 = K2(cos φ·Δx + sin φ·Δy), e2 = K2(−sin φ·Δx + cos φ·Δy) + α·Δφ, e3 = Δφ,
+/// where Δ = reference − robot and φ is the robot's heading (e1, e2 in K2·m units; e3 rad).
+#[inline]
+pub fn errors(pose: &Pose, reference: &Pose, k2: f64, alpha: f64) -> [f64; 3] {
+    let (s, c) = sin_cos(pose.phi);
+    errors_with(pose, reference, k2, alpha, s, c)
+}
+
+/// [`errors`] with sin φ, cos φ already known.
+#[inline]
+pub fn errors_with(pose: &Pose, reference: &Pose, k2: f64, alpha: f64, s: f64, c: f64) -> [f64; 3] {
+    let dx = reference.x - pose.x;
+    let dy = reference.y - pose.y;
+    let dphi = reference.phi - pose.phi;
+    [k2 * (c * dx + s * dy), k2 * (c * dy - s * dx) + alpha * dphi, dphi]
+}
+
+/// Wheel speed references ω_r*, ω_l* (rad/s) of eq. 8–9 from the errors and v_ref (m/s),
+/// ω_ref (rad/s).
+#[inline]
+pub fn wheel_speed_refs(
+    e: [f64; 3],
+    v_ref: f64,
+    w_ref: f64,
+    k1: f64,
+    k2: f64,
+    k3: f64,
+    robot: &Robot,
+) -> [f64; 2] {
+    let (s3, c3) = sin_cos(e[2]);
+    let l = robot.l;
+    let common = v_ref * c3 + k1 * e[0];
+    let turn = v_ref * l * k2 * e[1] + l * (w_ref + k3 * s3);
+    let inv_r = 1.0 / robot.r;
+    [(common + turn) * inv_r, (common - turn) * inv_r]
+}
+
+/// Error rates of eq. 5 for robot velocities v (m/s), ω (rad/s):
+/// ė1 = −K2·v + (e2 − α·e3)·ω + K2·v_ref·cos e3, ė2 = −(e1 + α)·ω + K2·v_ref·sin e3 + α·ω_ref,
+/// ė3 = ω_ref − ω.
+#[inline]
+pub fn error_rates(e: [f64; 3], v: f64, w: f64, v_ref: f64, w_ref: f64, k2: f64, alpha: f64) -> [f64; 3] {
+    let (s3, c3) = sin_cos(e[2]);
+    [
+        -k2 * v + (e[1] - alpha * e[2]) * w + k2 * v_ref * c3,
+        -(e[0] + alpha) * w + k2 * v_ref * s3 + alpha * w_ref,
+        w_ref - w,
+    ]
+}
+
+/// Time derivative of eq. 8–9 along the error dynamics (the analytic ω̇* option), rad/s².
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn wheel_speed_ref_rates(
+    e: [f64; 3],
+    e_dot: [f64; 3],
+    v_ref: f64,
+    v_ref_dot: f64,
+    w_ref_dot: f64,
+    k1: f64,
+    k2: f64,
+    k3: f64,
+    robot: &Robot,
+) -> [f64; 2] {
+    let (s3, c3) = sin_cos(e[2]);
+    let l = robot.l;
+    let common = v_ref_dot * c3 - v_ref * s3 * e_dot[2] + k1 * e_dot[0];
+    let turn = l * k2 * (v_ref_dot * e[1] + v_ref * e_dot[1]) + l * (w_ref_dot + k3 * c3 * e_dot[2]);
+    let inv_r = 1.0 / robot.r;
+    [(common + turn) * inv_r, (common - turn) * inv_r]
+}
+
+/// Robot velocities (v, ω) from wheel speeds (eq. 2): v = r(ω_r + ω_l)/2, ω = r(ω_r − ω_l)/(2l).
+#[inline]
+pub fn body_velocity(omega: [f64; 2], robot: &Robot) -> (f64, f64) {
+    (0.5 * robot.r * (omega[0] + omega[1]), robot.r * (omega[0] - omega[1]) / (2.0 * robot.l))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ROBOT: Robot = Robot { r: 0.075, l: 0.19 };
+
+    #[test]
+    fn errors_hand_values() {
+        // φ = π/6, Δ = (0.1, −0.2, 0.05), K2 = 2, α = 1/3.
+        let pose = Pose::new(1.0, 2.0, core::f64::consts::FRAC_PI_6);
+        let reference = Pose::new(1.1, 1.8, core::f64::consts::FRAC_PI_6 + 0.05);
+        let e = errors(&pose, &reference, 2.0, 1.0 / 3.0);
+        let (c, s) = (3f64.sqrt() / 2.0, 0.5);
+        let e1 = 2.0 * (c * 0.1 + s * -0.2); // −0.0267949…
+        let e2 = 2.0 * (-s * 0.1 + c * -0.2) + 0.05 / 3.0;
+        assert!((e[0] - e1).abs() < 1e-14 && (e[0] - -0.026_794_919_243_112_3).abs() < 1e-12);
+        assert!((e[1] - e2).abs() < 1e-14 && (e[1] - -0.429_743_494_847_108_8).abs() < 1e-12);
+        assert!((e[2] - 0.05).abs() < 1e-15);
+    }
+
+    #[test]
+    fn wheel_refs_hand_values() {
+        // Zero error: ω* = (v_ref ± l·ω_ref)/r.
+        let w = wheel_speed_refs([0.0; 3], 0.3, 0.9, 3.0, 2.0, 3.0, &ROBOT);
+        assert!((w[0] - (0.3 + 0.19 * 0.9) / 0.075).abs() < 1e-13);
+        assert!((w[1] - (0.3 - 0.19 * 0.9) / 0.075).abs() < 1e-13);
+        // e = (0.1, 0.2, 0.3), v_ref 0.5, ω_ref −0.4, K = (3, 2, 3):
+        // common = 0.5·cos0.3 + 0.3 = 0.777668, turn = 0.5·0.19·2·0.2 + 0.19(−0.4 + 3 sin 0.3)
+        let w = wheel_speed_refs([0.1, 0.2, 0.3], 0.5, -0.4, 3.0, 2.0, 3.0, &ROBOT);
+        let common = 0.5 * 0.3f64.cos() + 0.3;
+        let turn = 0.038 + 0.19 * (-0.4 + 3.0 * 0.3f64.sin());
+        assert!((w[0] - (common + turn) / 0.075).abs() < 1e-12);
+        assert!((w[1] - (common - turn) / 0.075).abs() < 1e-12);
+        assert!((w[0] - 12.108_196_831_463_55).abs() < 1e-11, "{}", w[0]);
+        assert!((w[1] - 8.629_623_023_544_525).abs() < 1e-11, "{}", w[1]);
+    }
+
+    #[test]
+    fn error_rates_match_finite_difference_of_errors() {
+        // Move robot and reference by their kinematics over a tiny step and compare.
+        let (v, w, vr, wr) = (0.4, 0.3, 0.5, -0.2);
+        let (k2, alpha) = (2.0, 1.0 / 3.0);
+        let p = Pose::new(0.1, -0.05, 0.4);
+        let r = Pose::new(0.15, 0.02, 0.55);
+        let e = errors(&p, &r, k2, alpha);
+        let rates = error_rates(e, v, w, vr, wr, k2, alpha);
+        let h = 1e-7;
+        let adv = |q: Pose, v: f64, w: f64, h: f64| {
+            Pose::new(q.x + h * v * q.phi.cos(), q.y + h * v * q.phi.sin(), q.phi + h * w)
+        };
+        let ep = errors(&adv(p, v, w, h), &adv(r, vr, wr, h), k2, alpha);
+        let em = errors(&adv(p, v, w, -h), &adv(r, vr, wr, -h), k2, alpha);
+        for i in 0..3 {
+            let fd = (ep[i] - em[i]) / (2.0 * h);
+            assert!((fd - rates[i]).abs() < 1e-7, "{i}: {fd} vs {}", rates[i]);
+        }
+    }
+
+    #[test]
+    fn ref_rates_match_finite_difference() {
+        let e = [0.1, -0.2, 0.3];
+        let ed = [0.5, 0.7, -0.4];
+        let (vr, vrd, wr, wrd) = (0.3, 0.2, 0.9, -0.5);
+        let h = 1e-6;
+        let at = |s: f64| {
+            let es = [e[0] + s * ed[0], e[1] + s * ed[1], e[2] + s * ed[2]];
+            wheel_speed_refs(es, vr + s * vrd, wr + s * wrd, 3.0, 2.0, 3.0, &ROBOT)
+        };
+        let rates = wheel_speed_ref_rates(e, ed, vr, vrd, wrd, 3.0, 2.0, 3.0, &ROBOT);
+        let (p, m) = (at(h), at(-h));
+        for j in 0..2 {
+            let fd = (p[j] - m[j]) / (2.0 * h);
+            assert!((fd - rates[j]).abs() < 1e-6, "{j}: {fd} vs {}", rates[j]);
+        }
+    }
+
+    #[test]
+    fn body_velocity_inverts_wheel_refs() {
+        let w = wheel_speed_refs([0.0; 3], 0.3, 0.9, 3.0, 2.0, 3.0, &ROBOT);
+        let (v, om) = body_velocity(w, &ROBOT);
+        assert!((v - 0.3).abs() < 1e-14 && (om - 0.9).abs() < 1e-14);
+    }
+}

@@ -1,0 +1,42 @@
+//! # ddwmr-core
+//!
+//! The three-level hierarchical tracking controller of a differential-drive wheeled mobile
+//! robot (kinematic → DC-motor flatness → Buck-converter sliding-mode/PI), the "average"
+//! controller it is compared with, and an exact zero-order-hold plant, all allocation-free and
+//! `no_std` unless the `std` feature is on. Equation numbers refer to the paper; conventions
+//! (SI units, index 0 = right wheel, t = k·dt) to DESIGN.md.
+//!
+//! ```
+//! use ddwmr_core::{ControllerKind, Scenario, SimConfig, Simulation};
+//! let mut sim = Simulation::new(SimConfig::paper(ControllerKind::Switched, 50_000.0), &Scenario::nominal()).unwrap();
+//! let rec = sim.step();
+//! assert_eq!(rec.tick, 0);
+//! ```
+#![cfg_attr(not(feature = "std"), no_std)]
+#![forbid(unsafe_code)]
+
+pub mod control;
+pub mod error;
+mod math;
+pub mod metrics;
+pub mod params;
+pub mod plant;
+pub mod pose;
+pub mod runtime;
+pub mod scenario;
+pub mod sim;
+pub mod trajectory;
+
+pub use control::{Controller, ControllerConfig, ControllerKind, Measurement, Signals};
+pub use error::{ConfigError, Reason};
+pub use math::wrap_angle;
+pub use metrics::{Metrics, MetricsAccumulator};
+pub use params::{
+    AverageGains, Buck, DerivativeConfig, Motor, OmegaRefDot, Params, Robot, SwitchedGains, UpperGains,
+};
+pub use plant::{Plant, PlantModel, PlantState};
+pub use pose::Pose;
+pub use runtime::rates::RateGroups;
+pub use scenario::{Converter, Event, Quantity, Scenario};
+pub use sim::{Record, SimConfig, Simulation};
+pub use trajectory::{Segment, Trajectory};

@@ -1,0 +1,174 @@
+//! The robot plant: two wheel drive trains (Buck converter + DC motor, see [`wheel`]) and the
+//! exact-arc pose update, stepped with an exact zero-order hold of the switch states.
+
+pub mod expm;
+pub mod wheel;
+
+use nalgebra::{Matrix4, Vector4};
+
+use crate::error::{positive, Result};
+use crate::params::Params;
+use crate::pose::Pose;
+pub use wheel::{Discretisation, PlantModel};
+
+/// Plant signals at one instant. Index 0 = right, 1 = left.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PlantState {
+    /// Robot pose.
+    pub pose: Pose,
+    /// Inductor currents i_j, A.
+    pub i: [f64; 2],
+    /// Converter output (capacitor) voltages v_j, V.
+    pub v: [f64; 2],
+    /// Armature currents i_a,j, A (0 for the design model).
+    pub ia: [f64; 2],
+    /// Wheel speeds ω_j, rad/s.
+    pub omega: [f64; 2],
+}
+
+/// Both wheels and the pose; allocation-free, constant work per [`Plant::step`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plant {
+    model: PlantModel,
+    params: Params,
+    dt: f64,
+    squarings: u32,
+    x: [Vector4<f64>; 2],
+    pose: Pose,
+    disc: [Discretisation; 2],
+    r_scale: [f64; 2],
+    e_scale: [f64; 2],
+    /// Supply voltage actually applied, E_j·scale_j, V.
+    e_now: [f64; 2],
+}
+
+impl Plant {
+    /// A plant at rest at `pose`, stepping at `rate_hz` (dt = 1/rate_hz).
+    pub fn new(model: PlantModel, params: Params, rate_hz: f64, pose: Pose) -> Result<Self> {
+        let params = Params::new(params.robot, params.motor, params.buck)?;
+        let dt = 1.0 / positive("rate_hz", rate_hz)?;
+        let mut p = Self {
+            model,
+            params,
+            dt,
+            squarings: 0,
+            x: [Vector4::zeros(); 2],
+            pose,
+            disc: [Discretisation {
+                phi: Matrix4::identity(),
+                gamma: Vector4::zeros(),
+                psi_w: nalgebra::RowVector4::zeros(),
+                ups_w: 0.0,
+            }; 2],
+            r_scale: [1.0; 2],
+            e_scale: [1.0; 2],
+            e_now: [params.buck[0].e, params.buck[1].e],
+        };
+        p.reserve_load_scale(1.0);
+        for j in 0..2 {
+            p.rediscretise(j);
+        }
+        Ok(p)
+    }
+
+    /// Makes later rediscretisations for load scales down to `min_r_scale` cost the same fixed
+    /// work as the worst of them (call at configuration time with every scale a scenario uses).
+    pub fn reserve_load_scale(&mut self, r_scale: f64) {
+        for j in 0..2 {
+            let (a, b) = self.matrices(j, r_scale);
+            self.squarings = self.squarings.max(wheel::squarings_needed(&a, &b, self.dt));
+        }
+    }
+
+    fn matrices(&self, j: usize, r_scale: f64) -> (Matrix4<f64>, Vector4<f64>) {
+        let j = j & 1;
+        let buck = &self.params.buck[j];
+        wheel::continuous(self.model, buck, &self.params.motor[j], buck.r * r_scale)
+    }
+
+    fn rediscretise(&mut self, j: usize) {
+        let j = j & 1;
+        let (a, b) = self.matrices(j, self.r_scale[j]);
+        // Never fewer squarings than accuracy needs, even for a scale not reserved up front.
+        let s = self.squarings.max(wheel::squarings_needed(&a, &b, self.dt));
+        self.disc[j] = Discretisation::compute(&a, &b, self.dt, s);
+    }
+
+    /// Sets the load (R) and supply (E) of each converter as factors of the nominal values.
+    /// A changed R recomputes that wheel's discretisation (fixed work, no allocation); E only
+    /// scales the input. Non-finite or non-positive R factors are ignored (R keeps its value);
+    /// a non-finite or negative E factor is treated as 0 (supply lost).
+    pub fn set_scales(&mut self, r_scale: [f64; 2], e_scale: [f64; 2]) {
+        for j in 0..2 {
+            let r = r_scale[j];
+            if r.is_finite() && r > 0.0 && r != self.r_scale[j] {
+                self.r_scale[j] = r;
+                self.rediscretise(j);
+            }
+            let e = e_scale[j];
+            self.e_scale[j] = if e.is_finite() && e > 0.0 { e } else { 0.0 };
+            self.e_now[j] = self.params.buck[j].e * self.e_scale[j];
+        }
+    }
+
+    /// Current (R, E) factors.
+    pub fn scales(&self) -> ([f64; 2], [f64; 2]) {
+        (self.r_scale, self.e_scale)
+    }
+
+    /// Advances one tick with switch states `u` = [u_r, u_l] held over it. Values are clamped to
+    /// [0, 1] (a fraction acts as an averaged switch); NaN counts as open (0).
+    #[inline]
+    pub fn step(&mut self, u: [f64; 2]) {
+        let mut dtheta = [0.0; 2];
+        for j in 0..2 {
+            let uj = u[j];
+            let uj = if uj >= 0.0 { uj.min(1.0) } else { 0.0 };
+            dtheta[j] = self.disc[j].step(&mut self.x[j], self.e_now[j] * uj);
+        }
+        let robot = self.params.robot;
+        let ds = 0.5 * robot.r * (dtheta[0] + dtheta[1]);
+        let dphi = robot.r * (dtheta[0] - dtheta[1]) / (2.0 * robot.l);
+        self.pose.advance_arc(ds, dphi);
+    }
+
+    /// The plant's signals now.
+    #[inline]
+    pub fn state(&self) -> PlantState {
+        let [r, l] = &self.x;
+        PlantState {
+            pose: self.pose,
+            i: [r[0], l[0]],
+            v: [r[1], l[1]],
+            ia: [r[2], l[2]],
+            omega: [r[3], l[3]],
+        }
+    }
+
+    /// Back to rest at `pose` with nominal R and E.
+    pub fn reset(&mut self, pose: Pose) {
+        self.x = [Vector4::zeros(); 2];
+        self.pose = pose;
+        self.set_scales([1.0; 2], [1.0; 2]);
+    }
+
+    /// Base step dt, s.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// The physics being integrated.
+    pub fn model(&self) -> PlantModel {
+        self.model
+    }
+
+    /// The (nominal, unscaled) plant parameters.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// The current discretisation of wheel `j` (0 = right, 1 = left).
+    pub fn discretisation(&self, j: usize) -> &Discretisation {
+        &self.disc[j & 1]
+    }
+}

@@ -1,0 +1,93 @@
+//! One wheel's drive train as a linear system for a held switch state: Buck converter feeding a
+//! DC motor (DESIGN.md §3), and its exact zero-order-hold discretisation.
+//!
+//! State x = [i, v, i_a, ω]: inductor current (A), capacitor voltage (V), armature current (A),
+//! wheel speed (rad/s, positive drives the robot forward). Input w = E·u (V), u ∈ [0, 1].
+
+use nalgebra::{Matrix4, RowVector4, SMatrix, Vector4};
+
+use super::expm::{expm, norm1, squarings_for};
+use crate::params::{Buck, Motor};
+
+/// Which physics the plant integrates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PlantModel {
+    /// Converter's capacitor feeds the full armature model (eq. 10–11 + 26–27 with the load
+    /// current i_a). The default "truth".
+    #[default]
+    Coupled,
+    /// The model the controllers were designed on: eq. 26–27 without i_a and the first-order
+    /// motor eq. 12 driven by ϑ = v. i_a stays 0.
+    Design,
+}
+
+/// Continuous-time (A, B) of one wheel with load resistance `r_load` (Ω).
+#[rustfmt::skip]
+pub fn continuous(model: PlantModel, buck: &Buck, motor: &Motor, r_load: f64) -> (Matrix4<f64>, Vector4<f64>) {
+    let (l, c) = (buck.l, buck.c);
+    let a = match model {
+        PlantModel::Coupled => Matrix4::new(
+            0.0, -1.0 / l, 0.0, 0.0,
+            1.0 / c, -1.0 / (r_load * c), -1.0 / c, 0.0,
+            0.0, 1.0 / motor.la, -motor.ra / motor.la, -motor.ke / motor.la,
+            0.0, 0.0, motor.km / motor.j, -motor.b / motor.j,
+        ),
+        PlantModel::Design => Matrix4::new(
+            0.0, -1.0 / l, 0.0, 0.0,
+            1.0 / c, -1.0 / (r_load * c), 0.0, 0.0,
+            0.0, 0.0, 0.0, 0.0,
+            0.0, motor.phi(), 0.0, -motor.zeta(),
+        ),
+    };
+    (a, Vector4::new(1.0 / l, 0.0, 0.0, 0.0))
+}
+
+/// The 9×9 augmented matrix M·dt of DESIGN.md §3: rows [A 0 B; I 0 0; 0 0 0].
+pub fn augmented(a: &Matrix4<f64>, b: &Vector4<f64>, dt: f64) -> SMatrix<f64, 9, 9> {
+    let mut m = SMatrix::<f64, 9, 9>::zeros();
+    for r in 0..4 {
+        for c in 0..4 {
+            m[(r, c)] = a[(r, c)] * dt;
+        }
+        m[(r, 8)] = b[r] * dt;
+        m[(4 + r, r)] = dt;
+    }
+    m
+}
+
+/// Squarings that make [`Discretisation::compute`] accurate for this (A, B, dt).
+pub fn squarings_needed(a: &Matrix4<f64>, b: &Vector4<f64>, dt: f64) -> u32 {
+    squarings_for(norm1(&augmented(a, b, dt)))
+}
+
+/// Exact ZOH discretisation over one step: x⁺ = Φx + Γw and Δθ = ∫ω dt = ψ_ω·x + υ_ω·w.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Discretisation {
+    /// Φ = e^{A·dt}.
+    pub phi: Matrix4<f64>,
+    /// Γ = ∫₀^dt e^{Aτ}dτ·B.
+    pub gamma: Vector4<f64>,
+    /// ω row of Ψ = ∫₀^dt e^{Aτ}dτ.
+    pub psi_w: RowVector4<f64>,
+    /// ω entry of Υ = ∫₀^dt ∫₀^τ e^{As}ds dτ·B.
+    pub ups_w: f64,
+}
+
+impl Discretisation {
+    /// From one matrix exponential of the augmented matrix; `squarings` ≥ [`squarings_needed`].
+    pub fn compute(a: &Matrix4<f64>, b: &Vector4<f64>, dt: f64, squarings: u32) -> Self {
+        let f = expm(&augmented(a, b, dt), squarings);
+        let phi = f.fixed_view::<4, 4>(0, 0).into_owned();
+        let gamma = f.fixed_view::<4, 1>(0, 8).into_owned();
+        let psi_w = f.fixed_view::<1, 4>(7, 0).into_owned();
+        Self { phi, gamma, psi_w, ups_w: f[(7, 8)] }
+    }
+
+    /// Advances `x` by one step with held input `w` (V); returns the wheel-angle increment (rad).
+    #[inline(always)]
+    pub fn step(&self, x: &mut Vector4<f64>, w: f64) -> f64 {
+        let dtheta = (self.psi_w * *x)[0] + self.ups_w * w;
+        *x = self.phi * *x + self.gamma * w;
+        dtheta
+    }
+}

@@ -1,0 +1,204 @@
+//! The closed loop: reference robot → hierarchy → plant, one base tick per [`Simulation::step`].
+//!
+//! Within tick k (DESIGN.md §1): apply the scenario change due at t_k, sample the plant at t_k,
+//! run the control levels, hold u_k (and R_k, E_k) over [t_k, t_{k+1}), advance the plant and
+//! the reference robot. The [`Record`] of tick k holds the signals at t_k and the u_k chosen then.
+
+use crate::control::{Controller, ControllerConfig, ControllerKind, Measurement};
+use crate::error::{ConfigError, Reason, Result};
+use crate::plant::{Plant, PlantModel};
+use crate::pose::Pose;
+use crate::scenario::{Scenario, Schedule};
+use crate::trajectory::ReferenceRobot;
+
+/// Everything a closed-loop run is built from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimConfig {
+    /// The controller (its `nominal` parameters are what it is designed from).
+    pub controller: ControllerConfig,
+    /// The plant's "true" parameters before scenario events (default: the nominal ones).
+    pub truth: crate::params::Params,
+    /// Plant physics.
+    pub plant: PlantModel,
+    /// Robot pose at t = 0 (the reference robot always starts at the origin).
+    pub initial_pose: Pose,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        let controller = ControllerConfig::default();
+        Self {
+            controller,
+            truth: controller.nominal,
+            plant: PlantModel::Coupled,
+            initial_pose: Pose::default(),
+        }
+    }
+}
+
+impl SimConfig {
+    /// Defaults for `kind` at `rate_hz`.
+    pub fn paper(kind: ControllerKind, rate_hz: f64) -> Self {
+        let mut c = Self::default();
+        c.controller.kind = kind;
+        c.controller.rate_hz = rate_hz;
+        c
+    }
+}
+
+/// Every signal of one tick, fixed size. Index 0 = right, 1 = left.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Record {
+    /// Tick k.
+    pub tick: u64,
+    /// t_k = k·dt, s.
+    pub t: f64,
+    /// Robot pose (x, y, φ) at t_k.
+    pub pose: Pose,
+    /// Reference pose (x*, y*, φ*) at t_k.
+    pub pose_ref: Pose,
+    /// Tracking errors e1, e2, e3 (eq. 4).
+    pub e: [f64; 3],
+    /// Wheel speeds ω_j, rad/s.
+    pub omega: [f64; 2],
+    /// Wheel speed references ω_j* (eq. 8–9), rad/s.
+    pub omega_ref: [f64; 2],
+    /// Converter output voltages v_j, V.
+    pub v: [f64; 2],
+    /// Voltage references ϑ_j (eq. 19), V.
+    pub v_ref: [f64; 2],
+    /// Inductor currents i_j, A.
+    pub i: [f64; 2],
+    /// Armature currents i_a,j, A.
+    pub ia: [f64; 2],
+    /// Switched: i*_j (A); average: u_av,j.
+    pub low: [f64; 2],
+    /// Switch states u_k, held over [t_k, t_{k+1}).
+    pub u: [f64; 2],
+    /// Saturation bits (`control::hierarchy::SAT_*`).
+    pub saturation: u8,
+    /// Safe state latched.
+    pub fault: bool,
+}
+
+/// A closed-loop simulation. Construction validates everything; [`step`](Self::step) allocates
+/// nothing, cannot panic and does constant work (a scenario change adds one fixed-cost
+/// rediscretisation on the tick it happens).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Simulation {
+    cfg: SimConfig,
+    scenario: Scenario,
+    schedule: Schedule,
+    plant: Plant,
+    ctrl: Controller,
+    reference: ReferenceRobot,
+    tick: u64,
+    dt: f64,
+}
+
+impl Simulation {
+    /// Builds the loop for `scenario`. Every trajectory segment must last at least one tick.
+    pub fn new(cfg: SimConfig, scenario: &Scenario) -> Result<Self> {
+        let rate = cfg.controller.rate_hz;
+        let ctrl = Controller::new(&cfg.controller)?;
+        let p = cfg.initial_pose;
+        for (name, v) in [("initial_pose.x", p.x), ("initial_pose.y", p.y), ("initial_pose.phi", p.phi)] {
+            crate::error::finite(name, v)?;
+        }
+        let mut plant = Plant::new(cfg.plant, cfg.truth, rate, p)?;
+        let dt = plant.dt();
+        let shortest = scenario.trajectory.shortest_segment();
+        if shortest < dt {
+            return Err(ConfigError::new("trajectory.segment.duration", shortest, Reason::ShorterThanTick));
+        }
+        let schedule = Schedule::new(scenario, rate);
+        for r in schedule.r_scales() {
+            plant.reserve_load_scale(r);
+        }
+        let reference = ReferenceRobot::new(&scenario.trajectory);
+        Ok(Self { cfg, scenario: *scenario, schedule, plant, ctrl, reference, tick: 0, dt })
+    }
+
+    /// Advances one base tick and returns its record.
+    #[inline]
+    pub fn step(&mut self) -> Record {
+        if let Some((r, e)) = self.schedule.due(self.tick) {
+            self.plant.set_scales(r, e);
+        }
+        let t = self.tick as f64 * self.dt;
+        let st = self.plant.state();
+        let refs = self.reference.now;
+        let pose_ref = self.reference.pose;
+        let sig = self.ctrl.update(&Measurement::from(&st), &pose_ref, &refs);
+        let rec = Record {
+            tick: self.tick,
+            t,
+            pose: st.pose,
+            pose_ref,
+            e: sig.e,
+            omega: st.omega,
+            omega_ref: sig.omega_ref,
+            v: st.v,
+            v_ref: sig.theta,
+            i: st.i,
+            ia: st.ia,
+            low: sig.low,
+            u: sig.u,
+            saturation: sig.saturation,
+            fault: sig.fault,
+        };
+        self.plant.step(sig.u);
+        self.tick = self.tick.wrapping_add(1);
+        self.reference.advance(&self.scenario.trajectory, self.tick as f64 * self.dt, self.dt);
+        rec
+    }
+
+    /// Back to t = 0 with the initial state.
+    pub fn reset(&mut self) {
+        self.plant.reset(self.cfg.initial_pose);
+        self.ctrl.reset();
+        self.schedule.rewind();
+        self.reference = ReferenceRobot::new(&self.scenario.trajectory);
+        self.tick = 0;
+    }
+
+    /// The next tick to run.
+    pub fn tick(&self) -> u64 {
+        self.tick
+    }
+
+    /// t of the next tick, s.
+    pub fn time(&self) -> f64 {
+        self.tick as f64 * self.dt
+    }
+
+    /// Base step, s.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Number of ticks in `seconds` (rounded to the nearest tick).
+    pub fn ticks_for(&self, seconds: f64) -> u64 {
+        crate::scenario::tick_at(seconds, self.cfg.controller.rate_hz)
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SimConfig {
+        &self.cfg
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &Controller {
+        &self.ctrl
+    }
+}

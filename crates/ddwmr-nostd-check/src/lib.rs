@@ -1,0 +1,27 @@
+//! Builds and steps the default closed loop with `ddwmr-core` in a `#![no_std]` staticlib.
+//! If any dependency links `std`, building this crate alone
+//! (`cargo build -p ddwmr-nostd-check --release`) fails with a duplicate `panic_impl` lang item.
+#![no_std]
+
+use ddwmr_core::{ControllerKind, Scenario, SimConfig, Simulation};
+
+/// Runs `ticks` steps of the switched (`average == 0`) or average hierarchy on the paper's
+/// nominal scenario at 50 kHz and returns the final x position in µm, or −1 on a configuration
+/// error.
+#[no_mangle]
+pub extern "C" fn ddwmr_nostd_run(ticks: u32, average: u32) -> i64 {
+    let kind = if average == 0 { ControllerKind::Switched } else { ControllerKind::Average };
+    let Ok(mut sim) = Simulation::new(SimConfig::paper(kind, 50_000.0), &Scenario::nominal()) else {
+        return -1;
+    };
+    let mut x = 0.0;
+    for _ in 0..ticks {
+        x = sim.step().pose.x;
+    }
+    (x * 1e6) as i64
+}
+
+#[panic_handler]
+fn panic(_info: &core::panic::PanicInfo<'_>) -> ! {
+    loop {}
+}
