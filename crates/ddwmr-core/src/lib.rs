@@ -40,3 +40,20 @@ pub use runtime::rates::RateGroups;
 pub use scenario::{Converter, Event, Quantity, Scenario};
 pub use sim::{Record, SimConfig, Simulation};
 pub use trajectory::{Segment, Trajectory};
+
+/// Emits its items only when this crate is built without `std`. Used by the no_std check crate
+/// for its `#[panic_handler]`: built alone (`cargo build -p ddwmr-nostd-check`) the handler is
+/// present and any std in the dependency graph fails the link with a duplicate lang item;
+/// in a whole-workspace build, where feature unification turns `std` on, it steps aside.
+#[cfg(not(feature = "std"))]
+#[macro_export]
+macro_rules! only_without_std {
+    ($($item:item)*) => { $($item)* };
+}
+
+/// See the `no_std` variant: with `std` on, the items are dropped.
+#[cfg(feature = "std")]
+#[macro_export]
+macro_rules! only_without_std {
+    ($($item:item)*) => {};
+}

@@ -21,7 +21,9 @@ pub extern "C" fn ddwmr_nostd_run(ticks: u32, average: u32) -> i64 {
     (x * 1e6) as i64
 }
 
-#[panic_handler]
-fn panic(_info: &core::panic::PanicInfo<'_>) -> ! {
-    loop {}
+ddwmr_core::only_without_std! {
+    #[panic_handler]
+    fn panic(_info: &core::panic::PanicInfo<'_>) -> ! {
+        loop {}
+    }
 }
