@@ -107,13 +107,13 @@ impl Motor {
     /// ζ = 1/τ, 1/s (eq. 13).
     #[inline]
     pub fn zeta(&self) -> f64 {
-        1.0 / self.tau
+        first_order_coeffs(self.tau, self.k).0
     }
 
     /// φ = K/τ, (rad/s²)/V (eq. 13).
     #[inline]
     pub fn phi(&self) -> f64 {
-        self.k / self.tau
+        first_order_coeffs(self.tau, self.k).1
     }
 
     /// The paper's right motor: τ = 20 ms, K = 0.634 (eq. 15).
@@ -131,6 +131,12 @@ impl Motor {
         let (b, j) = Self::derive(tau, k, ke, ke, ra);
         Self { tau, k, ke, km: ke, ra, la: Self::DEFAULT_LA, b, j }
     }
+}
+
+/// (ζ, φ) = (1/τ, K/τ) of eq. 13 for time constant τ (s) and gain K ((rad/s)/V).
+#[inline]
+pub fn first_order_coeffs(tau: f64, k: f64) -> (f64, f64) {
+    (1.0 / tau, k / tau)
 }
 
 /// A DC/DC Buck converter (eq. 26–27).

@@ -1,0 +1,450 @@
+"""The `ddwmr` console script: `ddwmr reproduce` and `ddwmr run`.
+
+User errors (bad arguments, invalid scenario files, values the runtime rejects)
+end as one line ``ddwmr: error: ...`` on stderr and exit status 2, never a
+traceback. Scenario files are validated completely before anything runs.
+
+Simulations are stepped in chunks at the full base rate so that the plotted
+trace can be decimated to ~20 000 points while the duty cycle of u and a short
+raw-u window are still computed from every step (see `simulate`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import datetime as _dt
+import platform
+import sys
+import time
+from collections import defaultdict
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from types import ModuleType
+from typing import Any, NoReturn
+
+import numpy as np
+
+from ddwmr import scenario_file as sf
+from ddwmr.report import summary_table, write_metrics_json, write_report_md
+
+__all__ = ["RunResult", "Sampling", "build_parser", "main", "plan_sampling", "simulate"]
+
+PROG = "ddwmr"
+PLOT_POINTS = 20_000  # per run: enough for a 1400 px wide panel, small enough to draw fast
+CHUNK_STEPS = 50_000  # 1 s at 50 kHz: ~10 MB of full-rate trace in memory at a time
+ZOOM_AT_S = 4.0  # 1 s after the first Table 2/3 step, in the steady left turn
+ZOOM_S = 0.002
+METRICS_FROM_S = 2.0  # DESIGN §7: metrics over t >= 2 s
+SAVE_SUFFIXES = (".npz", ".csv")
+PLOT_SUFFIXES = (".png", ".pdf", ".svg")
+
+
+# --------------------------------------------------------------------------- errors
+
+
+class UsageError(Exception):
+    """A user error found by the CLI itself (not by argparse or a scenario file)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse prints usage plus the error; we want the single promised line."""
+
+    def error(self, message: str) -> NoReturn:
+        print(f"{PROG}: error: {message} (see '{self.prog} --help')", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def _fail(message: str) -> int:
+    text = " ".join(str(message).split())  # one line, whatever the exception held
+    print(f"{PROG}: error: {text}", file=sys.stderr)
+    return 2
+
+
+def _is_config_error(exc: BaseException) -> bool:
+    # If the API raised, it is importable; an ImportError here means it did not.
+    try:
+        cls = getattr(sf.load_api(), "ConfigError", None)
+    except ImportError:
+        return False
+    return isinstance(cls, type) and isinstance(exc, cls)
+
+
+# --------------------------------------------------------------------------- arguments
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not np.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def _suffixed(suffixes: Sequence[str]) -> Callable[[str], Path]:
+    def check(text: str) -> Path:
+        path = Path(text)
+        if path.suffix.lower() not in suffixes:
+            wanted = " or ".join(suffixes)
+            raise argparse.ArgumentTypeError(f"expected a file ending in {wanted}, got {text!r}")
+        return path
+
+    return check
+
+
+def _common_options(p: argparse.ArgumentParser, defaults: bool) -> None:
+    """--rate/--plant/--seconds; `run` has no defaults so a file's values survive."""
+    p.add_argument("--rate", type=_positive_int, default=sf.DEFAULT_RATE_HZ if defaults else None,
+                   metavar="HZ", help="base rate in Hz (default: %s)" % (
+                       sf.DEFAULT_RATE_HZ if defaults else f"the file's rate_hz, else {sf.DEFAULT_RATE_HZ}"))
+    p.add_argument("--plant", choices=sf.PLANTS, default="coupled" if defaults else None,
+                   help="plant model: coupled (converter feeds the motor, default) or design "
+                        "(the model the controllers were designed on)")
+    p.add_argument("--seconds", type=_positive_float, default=None, metavar="S",
+                   help="simulated time (default: the whole trajectory, 16.8 s for the paper's)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog=PROG, description="Simulate the hierarchical switched and average "
+                     "tracking controllers of a Buck-driven differential-drive robot.")
+    parser.add_argument("--version", action="store_true", help="print the ddwmr version and exit")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    rep = sub.add_parser("reproduce", help="run both controllers on the 3 built-in scenarios; "
+                         "write figures, metrics.json and report.md",
+                         description="Reproduce the paper's comparison: switched and average "
+                         "controllers on nominal, load-steps (Table 2) and supply-steps (Table 3).")
+    rep.add_argument("--out", type=Path, default=Path("ddwmr-reproduce"), metavar="DIR",
+                     help="output folder (default: ./ddwmr-reproduce)")
+    _common_options(rep, defaults=True)
+    rep.set_defaults(func=cmd_reproduce)
+
+    run = sub.add_parser("run", help="run one scenario (built-in name or TOML file) and print its metrics",
+                         description="Run one scenario and print its metrics. Command-line "
+                         "options override the scenario file's values.")
+    run.add_argument("scenario", metavar="SCENARIO",
+                     help=f"a built-in scenario ({', '.join(sf.BUILTIN_SCENARIOS)}) or a .toml file")
+    run.add_argument("--controller", choices=sf.CONTROLLER_CHOICES, default=None,
+                     help="controller(s) to run (default: the file's controller, else switched)")
+    _common_options(run, defaults=False)
+    run.add_argument("--out", type=_suffixed(SAVE_SUFFIXES), default=None, metavar="TRACE",
+                     help="write the trace to TRACE.npz or TRACE.csv (with two controllers, "
+                          "keys/columns are prefixed 'switched.' / 'average.')")
+    run.add_argument("--decimate", type=_positive_int, default=1, metavar="N",
+                     help="keep every N-th step in --out (default 1: every step; "
+                          "16.8 s at 50 kHz is 840 000 rows)")
+    run.add_argument("--plot", type=_suffixed(PLOT_SUFFIXES), default=None, metavar="FIG",
+                     help="write a Fig. 5/6-style figure (.png, .pdf or .svg)")
+    run.set_defaults(func=cmd_run)
+    return parser
+
+
+# --------------------------------------------------------------------------- stepping
+
+
+@dataclass(frozen=True)
+class Sampling:
+    """What to keep from a run; all indices are global step indices."""
+
+    total_steps: int
+    plot_every: int
+    save_every: int | None
+    zoom: tuple[int, int]  # [start, stop) of the raw-u window
+
+
+@dataclass
+class RunResult:
+    plot: dict[str, np.ndarray]
+    saved: dict[str, np.ndarray] | None
+    metrics: dict[str, float]
+    wall_s: float
+
+
+def plan_sampling(seconds: float, rate_hz: int, save_every: int | None = None,
+                  plot_points: int = PLOT_POINTS, zoom_at_s: float = ZOOM_AT_S) -> Sampling:
+    total = round(seconds * rate_hz)
+    if total < 1:
+        raise UsageError(f"--seconds {seconds:g} at {rate_hz} Hz is less than one step")
+    zoom_n = max(2, round(ZOOM_S * rate_hz))
+    # Put the zoom window where asked, or at mid-run for short runs.
+    start = round(min(zoom_at_s, 0.5 * seconds) * rate_hz)
+    start = max(0, min(start, total - zoom_n))
+    return Sampling(total, max(1, total // plot_points), save_every, (start, min(total, start + zoom_n)))
+
+
+def _block_means(u: np.ndarray, every: int) -> np.ndarray:
+    """Mean of u over each block of `every` steps (the last block may be short)."""
+    x = np.asarray(u, dtype=float)
+    full = x.size // every * every
+    means = x[:full].reshape(-1, every).mean(axis=1)
+    return np.concatenate((means, [x[full:].mean()])) if x.size > full else means
+
+
+class _Collector:
+    """Accumulates decimated trace, duty and zoom window chunk by chunk."""
+
+    def __init__(self, sampling: Sampling) -> None:
+        self.s = sampling
+        self.done = 0
+        self.plot: dict[str, list[np.ndarray]] = defaultdict(list)
+        self.saved: dict[str, list[np.ndarray]] = defaultdict(list)
+        self.zoom: dict[str, list[np.ndarray]] = defaultdict(list)
+
+    def feed(self, chunk: Mapping[str, np.ndarray]) -> None:
+        n = len(chunk["t"])
+        every = self.s.plot_every
+        # Chunks start on multiples of plot_every, so [::every] is globally aligned.
+        for key, values in chunk.items():
+            self.plot[key].append(values[::every])
+        for side in ("r", "l"):
+            self.plot[f"duty_{side}"].append(_block_means(chunk[f"u_{side}"], every))
+        if self.s.save_every:
+            first = (-self.done) % self.s.save_every  # chunk need not align with save_every
+            for key, values in chunk.items():
+                self.saved[key].append(values[first::self.s.save_every])
+        lo, hi = max(self.s.zoom[0], self.done), min(self.s.zoom[1], self.done + n)
+        if lo < hi:
+            window = slice(lo - self.done, hi - self.done)
+            self.zoom["zoom_t"].append(chunk["t"][window])
+            self.zoom["zoom_u_r"].append(chunk["u_r"][window])
+            self.zoom["zoom_u_l"].append(chunk["u_l"][window])
+        self.done += n
+
+    def result(self) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray] | None]:
+        plot = {k: np.concatenate(v) for k, v in {**self.plot, **self.zoom}.items()}
+        saved = {k: np.concatenate(v) for k, v in self.saved.items()} if self.s.save_every else None
+        return plot, saved
+
+
+# The core's run() adds per-block duty means; at decimate=1 they just repeat u, and the
+# collector computes its own over its own blocks, so they are dropped here.
+_CORE_DUTY_KEYS = frozenset({"duty_r", "duty_l"})
+
+
+def _run_chunk(sim: sf.SimulationLike, steps: int) -> dict[str, np.ndarray]:
+    raw = sim.run(steps=steps)
+    trace = {k: np.asarray(v) for k, v in raw.items() if k not in _CORE_DUTY_KEYS}
+    if len(trace["t"]) != steps:
+        # The collector's alignment relies on one sample per step.
+        raise RuntimeError(f"Simulation.run(steps={steps}) returned {len(trace['t'])} samples")
+    return trace
+
+
+def simulate(sim: sf.SimulationLike, sampling: Sampling) -> RunResult:
+    """Step `sim` through `sampling.total_steps` at full rate, keeping only what
+    the plot/trace file need, then read the full-rate metrics."""
+    started = time.perf_counter()
+    collector = _Collector(sampling)
+    chunk = sampling.plot_every * max(1, CHUNK_STEPS // sampling.plot_every)
+    while collector.done < sampling.total_steps:
+        collector.feed(_run_chunk(sim, min(chunk, sampling.total_steps - collector.done)))
+    plot, saved = collector.result()
+    metrics = {k: float(v) for k, v in sim.metrics().items()}
+    return RunResult(plot, saved, metrics, time.perf_counter() - started)
+
+
+def _progress(message: str) -> None:
+    print(f"{PROG}: {message}", file=sys.stderr, flush=True)
+
+
+def _run_all(built: sf.BuiltScenario, sims: Mapping[str, sf.SimulationLike], sampling: Sampling,
+             counter: list[int], total: int) -> dict[str, RunResult]:
+    results: dict[str, RunResult] = {}
+    for controller, sim in sims.items():
+        counter[0] += 1
+        tag = f"[{counter[0]}/{total}] {built.name} / {controller}"
+        _progress(f"{tag}: {sampling.total_steps / built.rate_hz:g} s at {built.rate_hz} Hz "
+                  f"({sampling.total_steps} steps) ...")
+        results[controller] = simulate(sim, sampling)
+        _progress(f"{tag}: done in {results[controller].wall_s:.1f} s")
+    return results
+
+
+# --------------------------------------------------------------------------- outputs
+
+
+def _event_dicts(scenario: sf.ScenarioLike) -> list[dict[str, object]]:
+    return [
+        {"t": float(e.t), "quantity": str(e.quantity), "scale": float(e.scale), "converter": str(e.converter)}
+        for e in scenario.events
+    ]
+
+
+def _meta(api: ModuleType, built: Sequence[sf.BuiltScenario], seconds: float | None) -> dict[str, Any]:
+    first = built[0]
+    return {
+        "rate_hz": first.rate_hz,
+        "plant": first.plant,
+        "seconds": seconds,
+        "metrics_from_s": METRICS_FROM_S,
+        "versions": {
+            "ddwmr": str(getattr(api, "__version__", "unknown")),
+            "numpy": np.__version__,
+            "python": platform.python_version(),
+        },
+        "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "scenarios": {b.name: _event_dicts(b.scenario) for b in built},
+    }
+
+
+def write_trace(path: Path, traces: Mapping[str, Mapping[str, np.ndarray]]) -> None:
+    """One controller: plain keys. Several: keys prefixed '<controller>.' and,
+    in CSV, a single shared t column (all runs use the same time base)."""
+    single = len(traces) == 1
+    columns: dict[str, np.ndarray] = {}
+    for controller, trace in traces.items():
+        for key, values in trace.items():
+            columns[key if single else f"{controller}.{key}"] = values
+    if path.suffix.lower() == ".npz":
+        np.savez_compressed(path, **columns)  # type: ignore[arg-type]  # stub: **kwds could hit allow_pickle
+        return
+    if not single:
+        times = [tr["t"] for tr in traces.values()]
+        if any(not np.array_equal(times[0], t) for t in times[1:]):
+            raise RuntimeError("runs have different time bases; cannot share one CSV")
+        columns = {"t": times[0], **{k: v for k, v in columns.items() if not k.endswith(".t")}}
+    table = np.column_stack([np.asarray(v, dtype=float) for v in columns.values()])
+    np.savetxt(path, table, delimiter=",", header=",".join(columns), comments="", fmt="%.10g")
+
+
+def _plot(traces: Mapping[str, Mapping[str, np.ndarray]], built: sf.BuiltScenario, path: Path) -> None:
+    from ddwmr.plot import plot_comparison  # matplotlib is imported only when plotting
+
+    title = f"{built.name}: {built.plant} plant, {built.rate_hz} Hz"
+    plot_comparison(traces, built.scenario.events, path, title=title)
+    _progress(f"wrote {path}")
+
+
+def _runs(name: str, results: Mapping[str, RunResult]) -> list[dict[str, Any]]:
+    return [{"scenario": name, "controller": c, "metrics": r.metrics} for c, r in results.items()]
+
+
+# --------------------------------------------------------------------------- commands
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)  # fail on a bad --out before minutes of simulation
+    api = sf.load_api()
+    built = [sf.builtin(n, plant=args.plant, rate_hz=args.rate, seconds=args.seconds, api=api)
+             for n in sf.BUILTIN_SCENARIOS]
+    # Construct all six simulations first, so a rejected rate fails before any run.
+    sims = [{c: sf.make_simulation(b, c, api) for c in b.controllers} for b in built]
+    runs: list[dict[str, Any]] = []
+    figures: dict[str, Path] = {}
+    counter = [0]
+    for b, per_ctrl in zip(built, sims, strict=True):
+        results = _run_all(b, per_ctrl, plan_sampling(b.seconds, b.rate_hz), counter, 6)
+        figures[b.name] = out / f"{b.name}.png"
+        _plot({c: r.plot for c, r in results.items()}, b, figures[b.name])
+        runs += _runs(b.name, results)
+    meta = _meta(api, built, args.seconds if args.seconds is not None else built[0].seconds)
+    write_metrics_json(out / "metrics.json", runs, meta)
+    write_report_md(out / "report.md", runs, meta, figures)
+    _progress(f"wrote {out / 'metrics.json'} and {out / 'report.md'}")
+    sys.stdout.write(summary_table(runs))
+    return 0
+
+
+def _from_file(args: argparse.Namespace) -> tuple[sf.ScenarioSpec, dict[str, str]]:
+    """Load the file, then apply command-line overrides (recorded for error messages)."""
+    spec = sf.load(args.scenario)
+    flags = {"controller": "--controller", "rate_hz": "--rate", "plant": "--plant", "seconds": "--seconds"}
+    values = {
+        "controller": args.controller, "rate_hz": args.rate, "plant": args.plant, "seconds": args.seconds,
+    }
+    changes = {k: v for k, v in values.items() if v is not None}
+    return dataclasses.replace(spec, **changes), {k: flags[k] for k in changes}
+
+
+def _resolve(args: argparse.Namespace) -> tuple[ModuleType, sf.BuiltScenario]:
+    """Scenario argument -> (api, BuiltScenario). Files are fully validated
+    before the compiled module is even imported."""
+    text: str = args.scenario
+    if text in sf.BUILTIN_SCENARIOS and not Path(text).is_file():
+        api = sf.load_api()
+        controllers = sf.CONTROLLERS if args.controller == "both" else (args.controller or "switched",)
+        return api, sf.builtin(text, plant=args.plant or "coupled", rate_hz=args.rate or sf.DEFAULT_RATE_HZ,
+                               seconds=args.seconds, controllers=controllers, api=api)
+    if not (text.lower().endswith(".toml") or Path(text).is_file()):
+        raise UsageError(f"unknown scenario {text!r}: expected one of "
+                         f"{', '.join(sf.BUILTIN_SCENARIOS)} or a path to a .toml file")
+    spec, overrides = _from_file(args)
+    api = sf.load_api()
+    return api, dataclasses.replace(sf.build(spec, api), overrides=overrides)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    api, built = _resolve(args)
+    sims = {c: sf.make_simulation(built, c, api) for c in built.controllers}
+    if built.rate_hz < 10_000:
+        _progress(f"warning: {built.rate_hz} Hz is below the 10-50 kHz range the controllers are meant for")
+    sampling = plan_sampling(built.seconds, built.rate_hz, save_every=args.decimate if args.out else None)
+    results = _run_all(built, sims, sampling, [0], len(sims))
+    sys.stdout.write(summary_table(_runs(built.name, results)))
+    if args.out:
+        write_trace(args.out, {c: r.saved or {} for c, r in results.items()})
+        _progress(f"wrote {args.out}")
+    if args.plot:
+        _plot({c: r.plot for c, r in results.items()}, built, args.plot)
+    return 0
+
+
+def _print_version() -> int:
+    api = sf.load_api()
+    print(f"{PROG} {getattr(api, '__version__', 'unknown')}")
+    return 0
+
+
+def _dispatch(argv: Sequence[str] | None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.version:
+        return _print_version()
+    if args.command is None:
+        parser.print_help(sys.stderr)
+        return 2
+    return int(args.func(args))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the `ddwmr` script; returns the exit status."""
+    try:
+        return _dispatch(argv)
+    except SystemExit as exc:  # argparse: --help (0) and usage errors (2, already printed)
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+    except (sf.ScenarioFileError, UsageError) as exc:
+        return _fail(str(exc))
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+    except ImportError as exc:
+        if exc.name not in ("ddwmr._ddwmr", "ddwmr"):
+            raise
+        print(f"{PROG}: error: the compiled module ddwmr._ddwmr is not available "
+              "(build and install the package, e.g. `maturin develop --release`)", file=sys.stderr)
+        return 1
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        return _fail(f"{where}{exc.strerror or exc}")
+    except Exception as exc:
+        if _is_config_error(exc):
+            return _fail(str(exc))
+        raise
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

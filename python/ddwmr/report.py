@@ -1,0 +1,367 @@
+"""metrics.json, report.md and the terminal summary for switched-vs-average runs.
+
+A *run* is a plain dict ``{"scenario": str, "controller": str, "metrics": {key: float}}``
+with the metric keys of ``ddwmr.Simulation.metrics()`` (DESIGN §7). Nothing here
+needs the compiled module, so the comparison logic is testable on hand-made numbers.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+__all__ = [
+    "METRICS",
+    "SIMILAR_REL",
+    "MetricInfo",
+    "compare",
+    "paper_verdict",
+    "summary_table",
+    "write_metrics_json",
+    "write_report_md",
+]
+
+# "similar" in the paper's "better than, or at least similar to" is not
+# quantified there; 10 % of the larger value is the threshold used throughout.
+SIMILAR_REL = 0.10
+
+
+@dataclass(frozen=True)
+class MetricInfo:
+    key: str
+    label: str
+    unit: str
+    ranked: bool  # errors are ranked (lower is better); switching frequency is only reported
+
+
+METRICS: tuple[MetricInfo, ...] = (
+    MetricInfo("pos_err_rms", "position error RMS", "m", True),
+    MetricInfo("pos_err_max", "position error max", "m", True),
+    MetricInfo("pos_err_end", "position error at end", "m", True),
+    MetricInfo("heading_err_max", "heading error max", "rad", True),
+    MetricInfo("omega_err_rms_r", "right wheel-speed error RMS", "rad/s", True),
+    MetricInfo("omega_err_rms_l", "left wheel-speed error RMS", "rad/s", True),
+    MetricInfo("v_err_rms_r", "right voltage error RMS", "V", True),
+    MetricInfo("v_err_rms_l", "left voltage error RMS", "V", True),
+    MetricInfo("switch_freq_r", "right switching frequency", "Hz", False),
+    MetricInfo("switch_freq_l", "left switching frequency", "Hz", False),
+)
+_PAIR = ("switched", "average")
+_SCENARIO_ORDER = ("nominal", "load-steps", "supply-steps")
+
+
+# --------------------------------------------------------------------------- logic
+
+
+def _value(metrics: Mapping[str, Any], key: str) -> float | None:
+    """A metric as a finite float, or None when missing / NaN (e.g. a run shorter
+    than the 2 s metrics window)."""
+    raw = metrics.get(key)
+    if raw is None:
+        return None
+    value = float(raw)
+    return value if math.isfinite(value) else None
+
+
+def compare(switched: float | None, average: float | None) -> str:
+    """'switched' | 'average' | 'similar' | 'n/a' for a lower-is-better metric.
+
+    Similar means within SIMILAR_REL of the larger magnitude, so the verdict is
+    symmetric in its arguments.
+    """
+    if switched is None or average is None:
+        return "n/a"
+    scale = max(abs(switched), abs(average))
+    if abs(switched - average) <= SIMILAR_REL * scale:
+        return "similar"
+    return "switched" if switched < average else "average"
+
+
+def _ordered_scenarios(runs: Sequence[Mapping[str, Any]]) -> list[str]:
+    names = list(dict.fromkeys(str(r["scenario"]) for r in runs))
+    known = [n for n in _SCENARIO_ORDER if n in names]
+    return known + [n for n in names if n not in known]
+
+
+def _ordered_controllers(runs: Sequence[Mapping[str, Any]]) -> list[str]:
+    names = list(dict.fromkeys(str(r["controller"]) for r in runs))
+    known = [n for n in _PAIR if n in names]
+    return known + [n for n in names if n not in known]
+
+
+def _by_scenario(runs: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, Mapping[str, Any]]]:
+    """{scenario: {controller: metrics}}; a later run of the same pair wins."""
+    table: dict[str, dict[str, Mapping[str, Any]]] = {}
+    for run in runs:
+        table.setdefault(str(run["scenario"]), {})[str(run["controller"])] = run["metrics"]
+    return table
+
+
+def _verdicts(per_ctrl: Mapping[str, Mapping[str, Any]]) -> dict[str, str]:
+    """Verdict per ranked metric for one scenario ('n/a' without both controllers)."""
+    sw = per_ctrl.get("switched", {})
+    av = per_ctrl.get("average", {})
+    return {m.key: compare(_value(sw, m.key), _value(av, m.key)) for m in METRICS if m.ranked}
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """Outcome of setting all runs against the paper's claim."""
+
+    compared: int
+    switched_better: int
+    similar: int
+    average_better: list[tuple[str, str]]  # (scenario, metric key)
+
+    @property
+    def agrees(self) -> bool:
+        return self.compared > 0 and not self.average_better
+
+
+def paper_verdict(runs: Sequence[Mapping[str, Any]]) -> Verdict:
+    """Count ranked comparisons over every scenario that has both controllers."""
+    counts = {"switched": 0, "similar": 0}
+    worse: list[tuple[str, str]] = []
+    table = _by_scenario(runs)
+    for scenario in _ordered_scenarios(runs):
+        for key, verdict in _verdicts(table[scenario]).items():
+            if verdict == "average":
+                worse.append((scenario, key))
+            elif verdict in counts:
+                counts[verdict] += 1
+    compared = counts["switched"] + counts["similar"] + len(worse)
+    return Verdict(compared, counts["switched"], counts["similar"], worse)
+
+
+# --------------------------------------------------------------------------- formatting
+
+
+def _fmt(value: float | None, unit: str) -> str:
+    if value is None:
+        return "n/a"
+    if unit == "Hz":
+        return f"{value:,.0f}"
+    return f"{value:.4g}"
+
+
+def _better_cell(info: MetricInfo, verdict: str | None) -> str:
+    if not info.ranked:
+        return "(not ranked)"
+    return verdict if verdict and verdict != "n/a" else "n/a"
+
+
+def _labels(keys: Sequence[str]) -> str:
+    names = [next(m.label for m in METRICS if m.key == k) for k in keys]
+    if len(names) <= 1:
+        return "".join(names)
+    return ", ".join(names[:-1]) + " and " + names[-1]
+
+
+def scenario_statement(scenario: str, per_ctrl: Mapping[str, Mapping[str, Any]]) -> str:
+    """Plain-language sentence(s): who tracked better on which metric."""
+    if not all(c in per_ctrl for c in _PAIR):
+        return f"On {scenario}, only {', '.join(per_ctrl)} was run, so nothing is compared."
+    verdicts = _verdicts(per_ctrl)
+    outcomes = ("switched", "average", "similar", "n/a")
+    groups = {v: [k for k, vv in verdicts.items() if vv == v] for v in outcomes}
+    parts = []
+    if groups["switched"]:
+        parts.append(f"the switched controller tracked better on {_labels(groups['switched'])}")
+    if groups["average"]:
+        parts.append(f"the average controller tracked better on {_labels(groups['average'])}")
+    if groups["similar"]:
+        parts.append(f"the two were similar (within 10 %) on {_labels(groups['similar'])}")
+    if groups["n/a"]:
+        parts.append(f"{_labels(groups['n/a'])} could not be compared (no value)")
+    text = f"On {scenario}, " + "; ".join(parts) + "."
+    sw, av = per_ctrl["switched"], per_ctrl["average"]
+    freq = (
+        f" Switching frequency (reported, not ranked): switched "
+        f"{_fmt(_value(sw, 'switch_freq_r'), 'Hz')} / {_fmt(_value(sw, 'switch_freq_l'), 'Hz')} Hz, "
+        f"average {_fmt(_value(av, 'switch_freq_r'), 'Hz')} / {_fmt(_value(av, 'switch_freq_l'), 'Hz')} Hz "
+        f"(right / left)."
+    )
+    return text + freq
+
+
+def verdict_sentence(verdict: Verdict) -> str:
+    """The closing sentence against the paper's claim (§3.3.2 and §4)."""
+    claim = (
+        "the paper's claim that the switched controller performs better than, or at "
+        "least similar to, the average controller"
+    )
+    if verdict.compared == 0:
+        return f"No scenario has values for both controllers, so {claim} could not be checked."
+    tally = (
+        f"of {verdict.compared} ranked comparisons, the switched controller was better on "
+        f"{verdict.switched_better}, similar (within 10 %) on {verdict.similar} and worse on "
+        f"{len(verdict.average_better)}"
+    )
+    if verdict.agrees:
+        return f"The simulation agrees with {claim}: {tally}."
+    worse = "; ".join(f"{s}: {_labels([k])}" for s, k in verdict.average_better)
+    return (
+        f"The simulation does not fully agree with {claim}: {tally} "
+        f"(average better by more than 10 % on {worse})."
+    )
+
+
+def _md_table(per_ctrl: Mapping[str, Mapping[str, Any]], controllers: Sequence[str]) -> list[str]:
+    verdicts = _verdicts(per_ctrl)
+    head = ["metric", "unit", *controllers, "better"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for info in METRICS:
+        cells = [_fmt(_value(per_ctrl.get(c, {}), info.key), info.unit) for c in controllers]
+        better = _better_cell(info, verdicts.get(info.key))
+        lines.append("| " + " | ".join([info.label, info.unit, *cells, better]) + " |")
+    return lines
+
+
+def summary_table(runs: Sequence[Mapping[str, Any]]) -> str:
+    """Fixed-width text table per scenario for the terminal."""
+    controllers = _ordered_controllers(runs)
+    table = _by_scenario(runs)
+    width = max(len(m.label) + len(m.unit) + 3 for m in METRICS)
+    out: list[str] = []
+    for scenario in _ordered_scenarios(runs):
+        per_ctrl = table[scenario]
+        verdicts = _verdicts(per_ctrl)
+        out.append(f"{scenario}")
+        header = f"  {'metric':<{width}}" + "".join(f"{c:>14}" for c in controllers) + f"  {'better':<12}"
+        out.append(header.rstrip())
+        for info in METRICS:
+            name = f"{info.label} [{info.unit}]"
+            values = (_fmt(_value(per_ctrl.get(c, {}), info.key), info.unit) for c in controllers)
+            cells = "".join(f"{v:>14}" for v in values)
+            better = _better_cell(info, verdicts.get(info.key)) if len(per_ctrl) > 1 else ""
+            out.append(f"  {name:<{width}}{cells}  {better}".rstrip())
+        out.append("")
+    if all(c in controllers for c in _PAIR):
+        out.append(verdict_sentence(paper_verdict(runs)))
+    return "\n".join(out).rstrip() + "\n"
+
+
+# --------------------------------------------------------------------------- files
+
+
+def _json_safe(value: object) -> object:
+    """NaN/inf are not JSON; write them as null so every reader can load the file."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, Mapping):
+        return {str(k): _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_safe(v) for v in value]
+    if hasattr(value, "item") and callable(value.item):  # numpy scalars
+        return _json_safe(value.item())
+    return value
+
+
+def write_metrics_json(path: str | Path, runs: Sequence[Mapping[str, Any]], meta: Mapping[str, Any]) -> None:
+    """metrics.json: {"meta", "units", "runs": [{scenario, controller, metrics}]}."""
+    doc = {
+        "meta": dict(meta),
+        "units": {m.key: m.unit for m in METRICS},
+        "runs": [
+            {"scenario": r["scenario"], "controller": r["controller"], "metrics": dict(r["metrics"])}
+            for r in runs
+        ],
+    }
+    text = json.dumps(_json_safe(doc), indent=2, allow_nan=False)
+    Path(path).write_text(text + "\n", encoding="utf-8")
+
+
+def _describe_events(events: Sequence[Mapping[str, Any]]) -> str:
+    if not events:
+        return "no parameter events"
+    parts = []
+    for ev in events:
+        side = "both converters" if ev.get("converter", "both") == "both" else f"{ev['converter']} converter"
+        percent = float(ev["scale"]) * 100
+        parts.append(f"{ev['quantity']} = {percent:g} % of nominal from t = {float(ev['t']):g} s ({side})")
+    return "; ".join(parts)
+
+
+def _what_was_run(meta: Mapping[str, Any], runs: Sequence[Mapping[str, Any]]) -> list[str]:
+    versions = meta.get("versions", {})
+    seconds = meta.get("seconds")
+    lines = [
+        "## What was run",
+        "",
+        (
+            f"- Controllers: {', '.join(_ordered_controllers(runs))} "
+            "(switched: the paper's eq. 37-42; average: ref. [7], eq. 37-40, 43-44 with a "
+            "sigma-delta modulator), each with the paper's own gains (§3.2)."
+        ),
+        f"- Plant: {meta.get('plant', 'n/a')}; base rate {meta.get('rate_hz', 'n/a')} Hz"
+        + (f"; {float(seconds):g} s simulated per run" if seconds is not None else "") + ".",
+        (
+            "- Metrics: DESIGN §7, accumulated by the simulator at the full base rate over "
+            "t >= 2 s (the position error at end is taken at the last step); a value "
+            "shown as n/a had no samples (e.g. a run shorter than 2 s)."
+        ),
+        (
+            f"- Versions: ddwmr {versions.get('ddwmr', 'n/a')}, "
+            f"numpy {versions.get('numpy', 'n/a')}, Python {versions.get('python', 'n/a')}; "
+            f"date {meta.get('date', 'n/a')}."
+        ),
+    ]
+    scenarios = meta.get("scenarios", {})
+    for name in _ordered_scenarios(runs):
+        if name in scenarios:
+            lines.append(f"- Scenario {name}: {_describe_events(scenarios[name])}.")
+    return lines
+
+
+def write_report_md(
+    path: str | Path,
+    runs: Sequence[Mapping[str, Any]],
+    meta: Mapping[str, Any],
+    figures: Mapping[str, str | Path] | None = None,
+) -> None:
+    """report.md: what was run, a table and a statement per scenario, figures,
+    and a closing sentence against the paper's claim.
+
+    `meta["scenarios"]` (optional) maps a scenario name to its events as dicts
+    (t, quantity, scale, converter) for the description; `figures` maps a
+    scenario name to an image path, written relative to the report's folder.
+    """
+    target = Path(path)
+    figures = figures or {}
+    controllers = _ordered_controllers(runs)
+    table = _by_scenario(runs)
+    lines = ["# ddwmr: switched vs average controller", "", *_what_was_run(meta, runs), ""]
+    for scenario in _ordered_scenarios(runs):
+        lines += [f"## Scenario: {scenario}", "", *_md_table(table[scenario], controllers), ""]
+        lines += [scenario_statement(scenario, table[scenario]), ""]
+        if scenario in figures:
+            lines += [f"![{scenario}]({_relative(figures[scenario], target.parent)})", ""]
+    lines += [
+        "## Against the paper",
+        "",
+        verdict_sentence(paper_verdict(runs)),
+        "",
+        (
+            "Lower is better for every error; 'similar' means within 10 % of the larger "
+            "value. This is a simulation of an ideal plant with assumed motor parameters "
+            "(DESIGN §2), not the paper's prototype: it tests the control laws, not the "
+            "hardware. Each controller runs with its own gains from the paper (§3.2), so a "
+            "difference reflects the low-level law and the tuning together. The paper's "
+            "claim rests on a visual assessment of Figs. 5-6; the numbers here are the "
+            "metrics of DESIGN §7."
+        ),
+        "",
+    ]
+    target.write_text("\n".join(lines), encoding="utf-8")
+
+
+def _relative(figure: str | Path, base: Path) -> str:
+    fig = Path(figure)
+    try:
+        return fig.resolve().relative_to(base.resolve()).as_posix()
+    except ValueError:
+        return fig.as_posix()

@@ -1,0 +1,671 @@
+"""Scenario files: TOML in, validated `ScenarioSpec` out, then ddwmr objects.
+
+The schema is documented in docs/scenario-files.md. Everything here is pure Python
+and does not need the compiled module until `build()` is called, so a file can be
+checked (and this code tested) on a machine where `ddwmr._ddwmr` is not built.
+
+Validation is deliberately done *before* anything runs: a typo in the last event
+of a 16.8 s, 50 kHz scenario must not surface after the first controller finished.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import difflib
+import json
+import math
+import re
+import sys
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import ModuleType
+from typing import Any, Literal, Protocol, cast, runtime_checkable
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # Python 3.10: the same parser, published as tomli
+    import tomli as tomllib
+
+__all__ = [
+    "BUILTIN_SCENARIOS",
+    "CONTROLLERS",
+    "BuiltScenario",
+    "EventSpec",
+    "ScenarioFileError",
+    "ScenarioSpec",
+    "SimulationLike",
+    "build",
+    "builtin",
+    "load",
+    "load_api",
+    "make_simulation",
+    "parse",
+]
+
+BUILTIN_SCENARIOS: tuple[str, ...] = ("nominal", "load-steps", "supply-steps")
+CONTROLLERS: tuple[str, ...] = ("switched", "average")
+CONTROLLER_CHOICES: tuple[str, ...] = (*CONTROLLERS, "both")
+PLANTS: tuple[str, ...] = ("coupled", "design")
+OMEGA_REF_DOT: tuple[str, ...] = ("dirty", "analytic")
+QUANTITIES: tuple[str, ...] = ("R", "E")
+CONVERTERS: tuple[str, ...] = ("both", "right", "left")
+TRAJECTORY_PRESETS: tuple[str, ...] = ("paper",)
+DEFAULT_RATE_HZ = 50_000
+
+# Parameter names per override table; they mirror the keyword arguments of
+# ddwmr.Motor / ddwmr.Buck / ddwmr.Params / the gain classes one to one, so an
+# override is passed through unchanged.
+GEOMETRY_KEYS: tuple[str, ...] = ("r", "l")
+MOTOR_KEYS: tuple[str, ...] = ("tau", "K", "ke", "km", "Ra", "La")
+BUCK_KEYS: tuple[str, ...] = ("L", "C", "R", "E")
+PART_KEYS: dict[str, tuple[str, ...]] = {
+    "motor_r": MOTOR_KEYS,
+    "motor_l": MOTOR_KEYS,
+    "buck_r": BUCK_KEYS,
+    "buck_l": BUCK_KEYS,
+}
+GAIN_KEYS: dict[str, tuple[str, ...]] = {
+    "switched": ("K1", "K2", "K3", "zeta1", "wn1", "Kp", "Ki", "hysteresis"),
+    "average": ("K1", "K2", "K3", "zeta1", "wn1", "a2", "xi2", "wn2"),
+}
+# 0 is meaningful for these (no hysteresis band = the paper's law); all others must be > 0.
+NON_NEGATIVE_KEYS: frozenset[str] = frozenset({"hysteresis"})
+TOP_KEYS: tuple[str, ...] = (
+    "name",
+    "controller",
+    "plant",
+    "rate_hz",
+    "rates_hz",
+    "td",
+    "omega_ref_dot",
+    "seconds",
+    "initial_pose",
+    "trajectory",
+    "events",
+    "params",
+    "gains",
+)
+EVENT_KEYS: tuple[str, ...] = ("t", "quantity", "scale", "converter")
+SEGMENT_LEN = 6  # (t0, t1, v0, v1, w0, w1)
+Quantity = Literal["R", "E"]
+Converter = Literal["both", "right", "left"]
+
+
+class ScenarioFileError(ValueError):
+    """A scenario file is unreadable or invalid.
+
+    `key` is a dotted path into the file (`events[1].scale`, 0-based indices) or
+    None when the problem is the file as a whole (unreadable, not TOML).
+    """
+
+    def __init__(self, path: str | Path, key: str | None, message: str) -> None:
+        self.path = str(path)
+        self.key = key
+        self.message = message
+        super().__init__(str(self))
+
+    def __str__(self) -> str:
+        if self.key:
+            return f"{self.path}: {self.key}: {self.message}"
+        return f"{self.path}: {self.message}"
+
+    def __reduce__(self) -> tuple[type[ScenarioFileError], tuple[str, str | None, str]]:
+        # Exceptions with a custom __init__ need this to survive pickling
+        # (multiprocessing, pytest-xdist).
+        return (type(self), (self.path, self.key, self.message))
+
+
+@dataclass(frozen=True)
+class EventSpec:
+    """One piecewise-constant parameter change: from `t` on, `quantity` is
+    `scale` times its nominal value (absolute, not cumulative)."""
+
+    t: float
+    quantity: Quantity
+    scale: float
+    converter: Converter = "both"
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """A validated scenario file. Plain data: no ddwmr objects inside."""
+
+    path: str
+    name: str
+    controller: str = "switched"
+    plant: str = "coupled"
+    rate_hz: int = DEFAULT_RATE_HZ
+    seconds: float | None = None
+    initial_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rates_hz: tuple[int, int, int] | None = None
+    td: float | None = None
+    omega_ref_dot: str | None = None
+    segments: list[tuple[float, ...]] | Literal["paper"] = "paper"
+    events: list[EventSpec] = field(default_factory=list)
+    params: dict[str, float] = field(default_factory=dict)
+    param_parts: dict[str, dict[str, float]] = field(default_factory=dict)
+    gains: dict[str, dict[str, float]] = field(default_factory=dict)
+
+    @property
+    def controllers(self) -> tuple[str, ...]:
+        """The controllers to run: "both" expands to (switched, average)."""
+        return CONTROLLERS if self.controller == "both" else (self.controller,)
+
+    @property
+    def simulation_options(self) -> dict[str, object]:
+        """Optional keyword arguments of ddwmr.Simulation, only those the file sets
+        (so the compiled defaults apply otherwise)."""
+        options: dict[str, object] = {
+            "rates_hz": None if self.rates_hz is None else tuple(float(r) for r in self.rates_hz),
+            "td": self.td,
+            "omega_ref_dot": self.omega_ref_dot,
+        }
+        return {k: v for k, v in options.items() if v is not None}
+
+
+@runtime_checkable
+class EventLike(Protocol):
+    """What report/plot need from ddwmr.Event (or EventSpec)."""
+
+    t: float
+    quantity: str
+    scale: float
+    converter: str
+
+
+class TrajectoryLike(Protocol):
+    @property
+    def duration(self) -> float: ...
+
+
+class ScenarioLike(Protocol):
+    """What the CLI needs from ddwmr.Scenario."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def events(self) -> Sequence[EventLike]: ...
+    @property
+    def trajectory(self) -> TrajectoryLike: ...
+
+
+class SimulationLike(Protocol):
+    """What the CLI needs from ddwmr.Simulation."""
+
+    def run(
+        self, seconds: float | None = None, steps: int | None = None, decimate: int = 1
+    ) -> Mapping[str, Any]: ...
+    def metrics(self) -> Mapping[str, float]: ...
+
+
+# --------------------------------------------------------------------------- parsing
+
+
+def load(path: str | Path) -> ScenarioSpec:
+    """Read and validate a scenario file; raise ScenarioFileError on any problem."""
+    shown = str(path)
+    try:
+        with open(path, "rb") as fh:
+            doc = tomllib.load(fh)
+    except OSError as exc:
+        raise ScenarioFileError(shown, None, f"cannot read file: {exc.strerror or exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise ScenarioFileError(shown, None, f"not UTF-8 text: {exc.reason} at byte {exc.start}") from exc
+    except tomllib.TOMLDecodeError as exc:
+        # tomllib's message already ends with "(at line L, column C)".
+        raise ScenarioFileError(shown, None, f"invalid TOML: {exc}") from exc
+    return parse(doc, shown, default_name=Path(path).stem)
+
+
+def parse(doc: Mapping[str, Any], path: str, default_name: str = "custom") -> ScenarioSpec:
+    """Validate an already-decoded TOML document (split out so tests and other
+    front ends can feed dicts)."""
+    chk = _Checker(path)
+    top = chk.table(doc, "", TOP_KEYS, required=("trajectory",))
+    controller = chk.choice(top.get("controller", "switched"), "controller", CONTROLLER_CHOICES)
+    seconds_raw = top.get("seconds")
+    rate_hz = chk.positive_int(top.get("rate_hz", DEFAULT_RATE_HZ), "rate_hz", unit="Hz")
+    td_raw, ord_raw = top.get("td"), top.get("omega_ref_dot")
+    return ScenarioSpec(
+        path=path,
+        name=chk.name(top.get("name", default_name), "name"),
+        controller=controller,
+        plant=chk.choice(top.get("plant", "coupled"), "plant", PLANTS),
+        rate_hz=rate_hz,
+        seconds=None if seconds_raw is None else chk.positive(seconds_raw, "seconds"),
+        initial_pose=chk.pose(top.get("initial_pose", [0.0, 0.0, 0.0]), "initial_pose"),
+        rates_hz=None if "rates_hz" not in top else chk.level_rates(top["rates_hz"], "rates_hz", rate_hz),
+        td=None if td_raw is None else chk.positive(td_raw, "td"),
+        omega_ref_dot=None if ord_raw is None else chk.choice(ord_raw, "omega_ref_dot", OMEGA_REF_DOT),
+        segments=chk.trajectory(top["trajectory"], "trajectory"),
+        events=chk.events(top.get("events", []), "events"),
+        params=chk.geometry(top.get("params", {}), "params"),
+        param_parts=chk.parts(top.get("params", {}), "params"),
+        gains=chk.gains(top.get("gains", {}), "gains"),
+    )
+
+
+def _describe(value: object) -> str:
+    """Render a bad value the way the user wrote it in TOML, plus its type when
+    the type is the problem (a quoted "100" looks like a number otherwise)."""
+    if isinstance(value, bool):
+        return "true (a boolean)" if value else "false (a boolean)"
+    if isinstance(value, str):
+        return f"{json.dumps(value)} (a string)"
+    if isinstance(value, int | float):
+        return repr(value)
+    if isinstance(value, Mapping):
+        return "a table"
+    if isinstance(value, list):
+        text = json.dumps(value, default=str)
+        return f"an array {text}" if len(text) <= 60 else f"an array of {len(value)} items"
+    return f"{value!r} (a {type(value).__name__})"
+
+
+def _as_float(value: object) -> float | None:
+    """The value as a finite float, or None if it is not a finite number.
+    bool is an int subclass in Python; `true` is never a valid number here."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return None
+    x = float(value)
+    return x if math.isfinite(x) else None
+
+
+def _suggest(key: str, valid: Sequence[str]) -> str:
+    """'did you mean ...' text: exact case-insensitive match first (R vs r),
+    then difflib's closest spelling."""
+    for candidate in valid:
+        if candidate.lower() == key.lower():
+            return f"; did you mean '{candidate}'?"
+    lowered = {c.lower(): c for c in valid}
+    close = difflib.get_close_matches(key.lower(), list(lowered), n=1, cutoff=0.6)
+    return f"; did you mean '{lowered[close[0]]}'?" if close else ""
+
+
+def _join(prefix: str, key: str | int) -> str:
+    if isinstance(key, int):
+        return f"{prefix}[{key}]"
+    return f"{prefix}.{key}" if prefix else key
+
+
+class _Checker:
+    """Type and range checks that raise ScenarioFileError naming file and key."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+
+    def fail(self, key: str, message: str) -> ScenarioFileError:
+        return ScenarioFileError(self.path, key or None, message)
+
+    # -- generic ------------------------------------------------------------
+    def table(
+        self, value: object, key: str, allowed: Sequence[str], required: Sequence[str] = ()
+    ) -> dict[str, Any]:
+        if not isinstance(value, Mapping):
+            raise self.fail(key, f"expected a table, got {_describe(value)}")
+        for name in value:
+            if name not in allowed:
+                hint = _suggest(name, allowed)
+                raise self.fail(
+                    _join(key, name), f"unknown key{hint} (valid keys here: {', '.join(allowed)})"
+                )
+        for name in required:
+            if name not in value:
+                raise self.fail(_join(key, name), "missing required key")
+        return dict(value)
+
+    def number(self, value: object, key: str) -> float:
+        x = _as_float(value)
+        if x is None:
+            raise self.fail(key, f"expected a finite number, got {_describe(value)}")
+        return x
+
+    def positive(self, value: object, key: str) -> float:
+        x = _as_float(value)
+        if x is None or x <= 0:
+            raise self.fail(key, f"expected a positive number, got {_describe(value)}")
+        return x
+
+    def non_negative(self, value: object, key: str) -> float:
+        x = _as_float(value)
+        if x is None or x < 0:
+            raise self.fail(key, f"expected a number >= 0, got {_describe(value)}")
+        return x
+
+    def positive_int(self, value: object, key: str, unit: str = "") -> int:
+        # 5e4 is how people write 50 kHz, and TOML has no integer exponent form,
+        # so integral floats are accepted; 50000.5 is not.
+        what = f"a positive integer ({unit})" if unit else "a positive integer"
+        x = _as_float(value)
+        if x is None or x <= 0 or not x.is_integer():
+            raise self.fail(key, f"expected {what}, got {_describe(value)}")
+        return int(x)
+
+    def choice(self, value: object, key: str, options: Sequence[str]) -> str:
+        quoted = ", ".join(f'"{o}"' for o in options)
+        if not isinstance(value, str) or value not in options:
+            hint = _suggest(value, options) if isinstance(value, str) else ""
+            raise self.fail(key, f"expected one of {quoted}, got {_describe(value)}{hint}")
+        return value
+
+    def name(self, value: object, key: str) -> str:
+        if not isinstance(value, str) or not value.strip():
+            raise self.fail(key, f"expected a non-empty string, got {_describe(value)}")
+        return value
+
+    def array(self, value: object, key: str, length: int | None = None) -> list[Any]:
+        if not isinstance(value, list):
+            raise self.fail(key, f"expected an array, got {_describe(value)}")
+        if length is not None and len(value) != length:
+            raise self.fail(key, f"expected an array of {length} numbers, got {_describe(value)}")
+        return value
+
+    # -- schema parts ---------------------------------------------------------
+    def level_rates(self, value: object, key: str, base: int) -> tuple[int, int, int]:
+        """(high, medium, low) level rates; each must divide the base rate so that
+        every level runs on whole ticks (DESIGN §6)."""
+        items = self.array(value, key, 3)
+        rates = [self.positive_int(v, _join(key, i), unit="Hz") for i, v in enumerate(items)]
+        for i, rate in enumerate(rates):
+            if base % rate:
+                raise self.fail(
+                    _join(key, i),
+                    f"expected a rate that divides rate_hz = {base} into a whole number of ticks, "
+                    f"got {rate}",
+                )
+        return (rates[0], rates[1], rates[2])
+
+    def pose(self, value: object, key: str) -> tuple[float, float, float]:
+        items = self.array(value, key, 3)
+        x, y, phi = (self.number(v, _join(key, i)) for i, v in enumerate(items))
+        return (x, y, phi)
+
+    def trajectory(self, value: object, key: str) -> list[tuple[float, ...]] | Literal["paper"]:
+        tab = self.table(value, key, ("preset", "segments"))
+        if ("preset" in tab) == ("segments" in tab):
+            raise self.fail(key, "expected exactly one of 'preset' or 'segments'")
+        if "preset" in tab:
+            self.choice(tab["preset"], _join(key, "preset"), TRAJECTORY_PRESETS)
+            return "paper"
+        return self.segments(tab["segments"], _join(key, "segments"))
+
+    def segments(self, value: object, key: str) -> list[tuple[float, ...]]:
+        rows = self.array(value, key)
+        if not rows:
+            raise self.fail(key, "expected at least one segment [t0, t1, v0, v1, w0, w1]")
+        out: list[tuple[float, ...]] = []
+        for i, row in enumerate(rows):
+            rkey = _join(key, i)
+            items = self.array(row, rkey, SEGMENT_LEN)
+            seg = tuple(self.number(v, _join(rkey, j)) for j, v in enumerate(items))
+            self._check_segment_times(seg, out[-1] if out else None, rkey, i)
+            out.append(seg)
+        return out
+
+    def _check_segment_times(
+        self, seg: tuple[float, ...], prev: tuple[float, ...] | None, key: str, index: int
+    ) -> None:
+        t0, t1 = seg[0], seg[1]
+        if prev is None and t0 < 0:
+            raise self.fail(_join(key, 0), f"expected a start time >= 0, got {t0!r}")
+        if t1 <= t0:
+            raise self.fail(_join(key, 1), f"expected t1 > t0 = {t0!r}, got {t1!r}")
+        # Contiguity is what makes the reference well defined between segments.
+        if prev is not None and t0 != prev[1]:
+            raise self.fail(
+                _join(key, 0),
+                f"expected {prev[1]!r} (the end of segment {index - 1}; segments must be "
+                f"contiguous), got {t0!r}",
+            )
+
+    def events(self, value: object, key: str) -> list[EventSpec]:
+        rows = self.array(value, key)
+        events = [self.event(row, _join(key, i)) for i, row in enumerate(rows)]
+        self._check_event_clashes(events, key)
+        return events
+
+    def event(self, value: object, key: str) -> EventSpec:
+        tab = self.table(value, key, EVENT_KEYS, required=("t", "quantity", "scale"))
+        return EventSpec(
+            t=self.non_negative(tab["t"], _join(key, "t")),
+            quantity=cast(Quantity, self.choice(tab["quantity"], _join(key, "quantity"), QUANTITIES)),
+            scale=self.positive(tab["scale"], _join(key, "scale")),
+            converter=cast(
+                Converter, self.choice(tab.get("converter", "both"), _join(key, "converter"), CONVERTERS)
+            ),
+        )
+
+    def _check_event_clashes(self, events: list[EventSpec], key: str) -> None:
+        # Two events setting the same quantity of the same converter at the same
+        # instant have no meaningful order (the scale is absolute): reject them.
+        seen: dict[tuple[float, str, str], int] = {}
+        for i, ev in enumerate(events):
+            sides = ("right", "left") if ev.converter == "both" else (ev.converter,)
+            for side in sides:
+                slot = (ev.t, ev.quantity, side)
+                if slot in seen:
+                    raise self.fail(
+                        _join(key, i),
+                        f"sets {ev.quantity} of the {side} converter at t = {ev.t!r} s, "
+                        f"which events[{seen[slot]}] already does",
+                    )
+                seen[slot] = i
+
+    def geometry(self, value: object, key: str) -> dict[str, float]:
+        tab = self.table(value, key, (*GEOMETRY_KEYS, *PART_KEYS))
+        return {k: self.positive(tab[k], _join(key, k)) for k in GEOMETRY_KEYS if k in tab}
+
+    def parts(self, value: object, key: str) -> dict[str, dict[str, float]]:
+        tab = self.table(value, key, (*GEOMETRY_KEYS, *PART_KEYS))
+        checked = {
+            part: self.positive_table(tab[part], _join(key, part), names)
+            for part, names in PART_KEYS.items()
+            if part in tab
+        }
+        return {part: values for part, values in checked.items() if values}  # [x] alone changes nothing
+
+    def gains(self, value: object, key: str) -> dict[str, dict[str, float]]:
+        # The paper requires every gain to be positive ((K1, K2, K3) > 0, Kp, Ki > 0;
+        # K3 > 0 also because alpha = 1/K3).
+        tab = self.table(value, key, tuple(GAIN_KEYS))
+        checked = {
+            ctrl: self.positive_table(tab[ctrl], _join(key, ctrl), names)
+            for ctrl, names in GAIN_KEYS.items()
+            if ctrl in tab
+        }
+        return {ctrl: values for ctrl, values in checked.items() if values}
+
+    def positive_table(self, value: object, key: str, names: Sequence[str]) -> dict[str, float]:
+        tab = self.table(value, key, names)
+        return {
+            k: (self.non_negative if k in NON_NEGATIVE_KEYS else self.positive)(v, _join(key, k))
+            for k, v in tab.items()
+        }
+
+
+# --------------------------------------------------------------------------- building
+
+
+@dataclass(frozen=True)
+class BuiltScenario:
+    """Everything needed to construct `ddwmr.Simulation`s for one scenario.
+
+    `path` is None for built-in scenarios (errors are then not tied to a file).
+    `overrides` maps a file key to the command-line flag that replaced it, so an
+    error about e.g. the rate points at `--rate` rather than at the file.
+    """
+
+    path: str | None
+    scenario: ScenarioLike
+    controllers: tuple[str, ...]
+    plant: str
+    rate_hz: int
+    seconds: float
+    initial_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    params: object = None
+    gains: dict[str, object] = field(default_factory=dict)
+    options: dict[str, object] = field(default_factory=dict)
+    overrides: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def name(self) -> str:
+        return str(self.scenario.name)
+
+
+def load_api() -> ModuleType:
+    """The ddwmr API: the package once its __init__ re-exports the compiled
+    names, else the compiled module itself. Imported lazily so that parsing,
+    reporting and plotting work without a build."""
+    import ddwmr
+
+    if hasattr(ddwmr, "Simulation"):
+        return ddwmr
+    from ddwmr import _ddwmr  # type: ignore[attr-defined,unused-ignore]
+
+    compiled: ModuleType = _ddwmr
+    return compiled
+
+
+# The core's messages start "param = value: reason" or "param[index] = value: reason",
+# e.g. "buck_r.R = -5: ...", "rates.medium_hz = 7000: ...", "event.scale[2] = nan: ...".
+_CONFIG_NAME = re.compile(r"^\s*([A-Za-z_][\w.]*)(?:\[(\d+)\])?(?=[\s=:])")
+_LEVEL_RATE_NAMES = ("rates.high_hz", "rates.medium_hz", "rates.low_hz")
+_TOP_LEVEL_NAMES = ("rate_hz", "td", "omega_ref_dot", "initial_pose", "events")
+
+
+def _refine_key(context: str, message: str) -> str:
+    """Point a ConfigError at the most specific file key that its leading
+    parameter name can be mapped to; otherwise keep the context key."""
+    match = _CONFIG_NAME.match(message)
+    if not match:
+        return context
+    name, index = match.group(1), match.group(2)
+    head, _, leaf = name.partition(".")
+    if head in PART_KEYS and (not leaf or leaf in PART_KEYS[head]):
+        return f"params.{name}"
+    part = context.removeprefix("params.")
+    if head in ("motor", "buck") and part.startswith(head) and leaf in PART_KEYS.get(part, ()):
+        return f"{context}.{leaf}"  # "motor.ke = ..." raised while building params.motor_r
+    if name in GEOMETRY_KEYS and context in ("params", ""):
+        return f"params.{name}"
+    if context.startswith("gains.") and name in GAIN_KEYS.get(context.split(".")[1], ()):
+        return f"{context}.{name}"
+    if name in _LEVEL_RATE_NAMES:
+        return f"rates_hz[{_LEVEL_RATE_NAMES.index(name)}]"
+    if name in _TOP_LEVEL_NAMES:
+        return name
+    if head == "event" and index is not None and leaf in EVENT_KEYS:
+        return f"events[{index}].{leaf}"
+    if name.startswith("trajectory.segment") and index is not None:
+        return f"trajectory.segments[{index}]"
+    return context
+
+
+@contextlib.contextmanager
+def _config_errors(api: ModuleType, built_path: str | None, context: str,
+                   overrides: Mapping[str, str] | None = None) -> Iterator[None]:
+    """Re-raise the compiled module's ConfigError as a ScenarioFileError naming
+    the file and key; built-in scenarios (no file) keep the ConfigError."""
+    config_error: type[BaseException] = getattr(api, "ConfigError", ValueError)
+    try:
+        yield
+    except ScenarioFileError:
+        raise
+    except config_error as exc:
+        if built_path is None:
+            raise
+        key = _refine_key(context, str(exc))
+        flag = (overrides or {}).get(key)
+        shown = f"{key} (set by {flag})" if flag else key
+        raise ScenarioFileError(built_path, shown or None, str(exc)) from exc
+
+
+def build(spec: ScenarioSpec, api: ModuleType | None = None) -> BuiltScenario:
+    """Create the ddwmr objects for a spec. `api` is injectable for tests."""
+    api = api or load_api()
+    path = spec.path
+    with _config_errors(api, path, "trajectory.segments" if spec.segments != "paper" else "trajectory"):
+        if spec.segments == "paper":
+            trajectory = api.Trajectory.paper()
+        else:
+            trajectory = api.Trajectory([tuple(s) for s in spec.segments])
+    events = []
+    for i, ev in enumerate(spec.events):
+        with _config_errors(api, path, f"events[{i}]"):
+            events.append(api.Event(ev.t, ev.quantity, ev.scale, converter=ev.converter))
+    with _config_errors(api, path, "events"):
+        scenario = api.Scenario(trajectory, events=events, name=spec.name)
+    return BuiltScenario(
+        path=path,
+        scenario=scenario,
+        controllers=spec.controllers,
+        plant=spec.plant,
+        rate_hz=spec.rate_hz,
+        seconds=spec.seconds if spec.seconds is not None else float(trajectory.duration),
+        initial_pose=spec.initial_pose,
+        params=_build_params(spec, api),
+        gains={c: g for c in spec.controllers if (g := _build_gains(spec, c, api)) is not None},
+        options=spec.simulation_options,
+    )
+
+
+def _build_params(spec: ScenarioSpec, api: ModuleType) -> object:
+    # None means "paper defaults" to Simulation; only build when something changes.
+    if not spec.params and not spec.param_parts:
+        return None
+    with _config_errors(api, spec.path, "params"):
+        base = api.Params()
+    parts: dict[str, Any] = {}
+    for part, values in spec.param_parts.items():
+        with _config_errors(api, spec.path, f"params.{part}"):
+            parts[part] = getattr(base, part).replace(**values)
+    with _config_errors(api, spec.path, "params"):
+        params: object = base.replace(**spec.params, **parts)
+    return params
+
+
+def _build_gains(spec: ScenarioSpec, controller: str, api: ModuleType) -> object:
+    values = spec.gains.get(controller)
+    if not values:
+        return None
+    cls = api.SwitchedGains if controller == "switched" else api.AverageGains
+    with _config_errors(api, spec.path, f"gains.{controller}"):
+        gains: object = cls(**values)
+    return gains
+
+
+def builtin(name: str, *, plant: str = "coupled", rate_hz: int = DEFAULT_RATE_HZ,
+            seconds: float | None = None, controllers: tuple[str, ...] = CONTROLLERS,
+            api: ModuleType | None = None) -> BuiltScenario:
+    """A BuiltScenario for one of the compiled module's built-in scenarios."""
+    api = api or load_api()
+    scenario: ScenarioLike = api.Scenario.builtin(name)
+    return BuiltScenario(
+        path=None,
+        scenario=scenario,
+        controllers=controllers,
+        plant=plant,
+        rate_hz=rate_hz,
+        seconds=seconds if seconds is not None else float(scenario.trajectory.duration),
+    )
+
+
+def make_simulation(
+    built: BuiltScenario, controller: str, api: ModuleType | None = None
+) -> SimulationLike:
+    """Construct one ddwmr.Simulation; a ConfigError (e.g. a rate the runtime
+    rejects) is reported against the file and key where it can be inferred."""
+    api = api or load_api()
+    with _config_errors(api, built.path, "", built.overrides):
+        sim: SimulationLike = api.Simulation(
+            controller=controller,
+            scenario=built.scenario,
+            params=built.params,
+            gains=built.gains.get(controller),
+            plant=built.plant,
+            rate_hz=built.rate_hz,
+            initial_pose=built.initial_pose,
+            **built.options,
+        )
+    return sim
