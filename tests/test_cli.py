@@ -76,9 +76,7 @@ def test_reproduce_short(tmp_path: Path) -> None:
         assert data[:8] == PNG_SIGNATURE and len(data) > 20_000
     doc = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
     pairs = {(r["scenario"], r["controller"]) for r in doc["runs"]}
-    assert pairs == {
-        (s, c) for s in ("nominal", "load-steps", "supply-steps") for c in ("switched", "average")
-    }
+    assert pairs == {(s, c) for s in ("nominal", "load-steps", "supply-steps") for c in ("switched", "average")}
     for run in doc["runs"]:
         assert METRIC_KEYS <= set(run["metrics"])  # plus "samples" (count in the metrics window)
         # A 2 s run has no samples in the t >= 2 s window: values may be null, never NaN text.
@@ -167,6 +165,35 @@ def test_runtime_rejection_names_file_and_key(tmp_path: Path) -> None:
     path = tmp_path / "motor.toml"
     path.write_text(MINIMAL + "[params.motor_r]\nke = 2.0\n", encoding="utf-8")
     assert_one_error_line(ddwmr("run", str(path), "--seconds", "0.01"), str(path), "params.motor_r")
+
+
+LEVELS = "rates_hz = [50000, 10000, 50000]\n"
+
+
+def test_non_dividing_level_rate(tmp_path: Path) -> None:
+    # Found by the file check against the file's own base rate ...
+    bad = tmp_path / "levels.toml"
+    bad.write_text("rates_hz = [50000, 7000, 50000]\n" + MINIMAL, encoding="utf-8")
+    assert_one_error_line(ddwmr("run", str(bad)), str(bad), "rates_hz[1]", "got 7000")
+    # ... and by the core when --rate changes the base rate under a valid file.
+    good = tmp_path / "ok.toml"
+    good.write_text(LEVELS + MINIMAL, encoding="utf-8")
+    line = assert_one_error_line(ddwmr("run", str(good), "--rate", "12000"), str(good))
+    assert "(with rate_hz set by --rate)" in line and "does not divide" in line
+
+
+def test_runtime_knobs_are_accepted(tmp_path: Path) -> None:
+    path = tmp_path / "knobs.toml"
+    path.write_text(
+        'seconds = 0.2\ntd = 0.002\nomega_ref_dot = "analytic"\n'
+        + LEVELS
+        + MINIMAL
+        + "[params.motor_r]\nkm = 1.1\n[gains.switched]\nhysteresis = 0.05\n",
+        encoding="utf-8",
+    )
+    proc = ddwmr("run", str(path))
+    assert proc.returncode == 0, proc.stderr
+    assert "n/a" in proc.stdout  # a 0.2 s run has nothing in the t >= 2 s metrics window
 
 
 @pytest.mark.parametrize(

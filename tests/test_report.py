@@ -135,10 +135,10 @@ def test_report_statements_name_the_winner_per_metric(tmp_path: Path) -> None:
     assert "similar (within 10 %) on position error max" in statement
     assert "switched 9,000 / 8,500 Hz" in statement
     closing = text[text.index("## Against the paper") :]
-    assert "does not fully agree" in closing
+    assert "agrees only in part" in closing
     tally = "of 8 ranked comparisons, the switched controller was better on 6, similar (within 10 %) on 1"
     assert f"{tally} and worse on 1" in closing
-    assert "load-steps: heading error max" in closing
+    assert "better by more than 10 % on heading error max on load-steps." in closing
 
 
 def test_verdict_agrees_when_never_worse_by_more_than_10_percent(tmp_path: Path) -> None:
@@ -173,7 +173,7 @@ def test_summary_table_for_the_terminal() -> None:
     assert row.split()[-3:] == ["0.01", "0.012", "switched"]
     freq = next(x for x in lines if "right switching frequency [Hz]" in x)
     assert freq.split()[-4:] == ["9,000", "12,000", "(not", "ranked)"]
-    assert lines[-1].startswith("The simulation does not fully agree")
+    assert lines[-1].startswith("The simulation agrees only in part")
 
 
 def test_summary_table_single_controller_has_no_better_column() -> None:
@@ -181,3 +181,23 @@ def test_summary_table_single_controller_has_no_better_column() -> None:
     assert "average" not in text
     row = next(x for x in text.splitlines() if "position error RMS [m]" in x)
     assert row.split()[-1] == "0.01"
+
+
+def test_verdict_does_not_agree_and_groups_by_scenario() -> None:
+    worse = {k: v * 10 for k, v in AVERAGE.items()}  # switched 10x worse than average everywhere
+    data = runs(switched=worse, scenario="nominal") + runs(
+        switched={**worse, "pos_err_end": 0.001}, scenario="load-steps"
+    )
+    text = report.verdict_sentence(report.paper_verdict(data))
+    assert text.startswith("The simulation does not agree with the paper's claim")
+    assert "worse on 15" in text
+    assert "every ranked metric on nominal" in text
+    assert "all ranked metrics but position error at end on load-steps" in text
+
+
+def test_empty_metrics_window_reads_as_missing_not_perfect() -> None:
+    zeros = {k: 0.0 for k in KEYS} | {"pos_err_end": 0.0004, "samples": 0}
+    masked = report.mask_empty_window(zeros)
+    assert masked["pos_err_end"] == 0.0004  # taken at the last step, not windowed
+    assert all(math.isnan(masked[k]) for k in KEYS if k != "pos_err_end")
+    assert report.mask_empty_window({**SWITCHED, "samples": 5}) == {**SWITCHED, "samples": 5.0}

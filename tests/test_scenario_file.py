@@ -54,9 +54,7 @@ def test_nominal_file_is_the_paper_trajectory_without_events() -> None:
     assert (spec.plant, spec.rate_hz, spec.seconds) == ("coupled", 50_000, None)
 
 
-@pytest.mark.parametrize(
-    ("name", "quantity", "scale"), [("load-steps", "R", 0.09), ("supply-steps", "E", 0.65)]
-)
+@pytest.mark.parametrize(("name", "quantity", "scale"), [("load-steps", "R", 0.09), ("supply-steps", "E", 0.65)])
 def test_step_files_are_tables_2_and_3(name: str, quantity: str, scale: float) -> None:
     spec = sf.load(SCENARIOS / f"{name}.toml")
     assert spec.name == name
@@ -103,8 +101,7 @@ def test_integral_float_rate_is_accepted(tmp_path: Path) -> None:
 
 def test_message_format_matches_the_documented_one(tmp_path: Path) -> None:
     text = MINIMAL + (
-        '[[events]]\nt = 1.0\nquantity = "R"\nscale = 0.5\n'
-        '[[events]]\nt = 2.0\nquantity = "R"\nscale = -0.5\n'
+        '[[events]]\nt = 1.0\nquantity = "R"\nscale = 0.5\n[[events]]\nt = 2.0\nquantity = "R"\nscale = -0.5\n'
     )
     err = error_for(tmp_path, text)
     assert str(err) == f"{tmp_path / 'x.toml'}: events[1].scale: expected a positive number, got -0.5"
@@ -234,15 +231,22 @@ BAD_FILES: list[tuple[str, str, str, list[str]]] = [
         ["finite number", '"1" (a string)'],
     ),
     ("segments-empty", "[trajectory]\nsegments = []\n", "trajectory.segments", ["at least one segment"]),
+    (
+        "level-rate-not-dividing",
+        "rates_hz = [50000, 7000, 50000]\n" + MINIMAL,
+        "rates_hz[1]",
+        ["divides rate_hz = 50000 into a whole number of ticks", "got 7000"],
+    ),
+    ("level-rates-length", "rates_hz = [50000, 10000]\n" + MINIMAL, "rates_hz", ["array of 3"]),
+    ("level-rate-zero", "rates_hz = [0, 10000, 50000]\n" + MINIMAL, "rates_hz[0]", ["positive integer"]),
+    ("td-negative", "td = -0.001\n" + MINIMAL, "td", ["positive number"]),
+    ("omega-ref-dot", 'omega_ref_dot = "exact"\n' + MINIMAL, "omega_ref_dot", ['"dirty", "analytic"']),
+    ("hysteresis-negative", MINIMAL + "[gains.switched]\nhysteresis = -0.1\n", "gains.switched.hysteresis", [">= 0"]),
 ]
 
 
-@pytest.mark.parametrize(
-    ("text", "key", "fragments"), [c[1:] for c in BAD_FILES], ids=[c[0] for c in BAD_FILES]
-)
-def test_invalid_files_name_file_key_and_expectation(
-    tmp_path: Path, text: str, key: str, fragments: list[str]
-) -> None:
+@pytest.mark.parametrize(("text", "key", "fragments"), [c[1:] for c in BAD_FILES], ids=[c[0] for c in BAD_FILES])
+def test_invalid_files_name_file_key_and_expectation(tmp_path: Path, text: str, key: str, fragments: list[str]) -> None:
     err = error_for(tmp_path, text)
     shown = str(err)
     assert shown.startswith(f"{tmp_path / 'x.toml'}: ")
@@ -283,10 +287,12 @@ class FakeMotor:
     ke: float = 1.2
     Ra: float = 1.5
     La: float = 2e-3
+    km: float | None = None
 
     def __post_init__(self) -> None:
         # The real module rejects motors whose derived friction would be negative.
-        b = (self.ke / self.K - self.ke**2) / self.Ra
+        km = self.ke if self.km is None else self.km
+        b = (km / self.K - self.ke * km) / self.Ra
         if b < 0:
             raise FakeConfigError(f"motor.ke = {self.ke}: derived friction b = {b:.3g} must be >= 0")
 
@@ -355,9 +361,7 @@ class FakeScenario:
         "supply-steps": [FakeEvent(3, "E", 0.65), FakeEvent(8, "E", 1.0), FakeEvent(13, "E", 0.65)],
     }
 
-    def __init__(
-        self, trajectory: FakeTrajectory, events: list[FakeEvent] | None = None, name: str = "custom"
-    ) -> None:
+    def __init__(self, trajectory: FakeTrajectory, events: list[FakeEvent] | None = None, name: str = "custom") -> None:
         self.trajectory, self.events, self.name = trajectory, list(events or []), name
 
     @classmethod
@@ -433,16 +437,19 @@ class FakeSimulation:
         plant: str = "coupled",
         rate_hz: int = 50_000,
         initial_pose: tuple[float, float, float] = (0, 0, 0),
+        *,
+        rates_hz: tuple[float, float, float] | None = None,
+        td: float | None = None,
+        omega_ref_dot: str = "dirty",
     ) -> None:
+        self.rates_hz, self.td, self.omega_ref_dot = rates_hz, td, omega_ref_dot
         if rate_hz > 100_000:
             raise FakeConfigError(f"rate_hz = {rate_hz}: above the 100 kHz the fake supports")
         self.controller, self.scenario, self.params, self.gains = controller, scenario, params, gains
         self.plant, self.rate_hz, self.initial_pose = plant, rate_hz, initial_pose
         self.tick = 0
 
-    def run(
-        self, seconds: float | None = None, steps: int | None = None, decimate: int = 1
-    ) -> dict[str, np.ndarray]:
+    def run(self, seconds: float | None = None, steps: int | None = None, decimate: int = 1) -> dict[str, np.ndarray]:
         n = steps if steps is not None else round((seconds or 1.0) * self.rate_hz)
         k = self.tick + np.arange(n)
         self.tick += n
@@ -484,7 +491,7 @@ def make_fake_api() -> SimpleNamespace:
         Simulation=FakeSimulation,
         ConfigError=FakeConfigError,
         __version__="0.0.0-fake",
-        SwitchedGains=gains(K1=3, K2=2, K3=3, zeta1=0.4, wn1=10, Kp=45, Ki=100),
+        SwitchedGains=gains(K1=3, K2=2, K3=3, zeta1=0.4, wn1=10, Kp=45, Ki=100, hysteresis=0.0),
         AverageGains=gains(K1=15, K2=2, K3=20, zeta1=3, wn1=20, a2=180, xi2=150, wn2=400),
     )
 
@@ -531,9 +538,7 @@ def test_config_error_is_reported_with_file_and_key(tmp_path: Path, fake_api: Si
     assert isinstance(info.value.__cause__, FakeConfigError)
 
 
-def test_simulation_config_error_points_at_rate_and_cli_flag(
-    tmp_path: Path, fake_api: SimpleNamespace
-) -> None:
+def test_simulation_config_error_points_at_rate_and_cli_flag(tmp_path: Path, fake_api: SimpleNamespace) -> None:
     path = write(tmp_path, "rate_hz = 200000\n" + MINIMAL)
     built = sf.build(sf.load(path), fake_api)  # type: ignore[arg-type]
     with pytest.raises(sf.ScenarioFileError, match=r"x\.toml: rate_hz: rate_hz = 200000: above"):
@@ -558,10 +563,16 @@ def test_builtin_config_errors_stay_config_errors(fake_api: SimpleNamespace) -> 
         ("gains.average", "wn2 = 0: must be positive", "gains.average.wn2"),
         ("", "rate_hz = 7: does not divide", "rate_hz"),
         ("events[2]", "something odd happened", "events[2]"),
+        ("params.motor_r", "motor.K = 0.634: gives a negative viscous friction", "params.motor_r.K"),
+        ("", "rates.medium_hz = 7000: does not divide the base rate", "rates_hz[1]"),
+        ("events", "event.scale[2] = inf: must be finite", "events[2].scale"),
+        ("trajectory.segments", "trajectory.segments[3] has 5 values", "trajectory.segments[3]"),
+        ("", "td = -1: must be positive", "td"),
         ("", "no name here", ""),
     ],
 )
 def test_refine_key(context: str, message: str, key: str) -> None:
+    # Message shapes are the core's: "param = value: reason" / "param[index] = value: reason".
     assert sf._refine_key(context, message) == key
 
 
@@ -725,4 +736,20 @@ def test_cli_reproduce_with_stand_in(
     assert "| metric | unit | switched | average | better |" in report
     assert "![load-steps](load-steps.png)" in report
     assert "[6/6] supply-steps / average" in captured.err
-    assert "does not fully agree" in captured.out  # the fake's average wins heading_err_max
+    assert "agrees only in part" in captured.out  # the fake's average wins heading_err_max
+
+
+def test_runtime_knobs_reach_the_simulation(tmp_path: Path, fake_api: SimpleNamespace) -> None:
+    text = (
+        'rates_hz = [50000, 10000, 5e4]\ntd = 0.002\nomega_ref_dot = "analytic"\n'
+        + MINIMAL
+        + "[params.motor_r]\nkm = 1.1\n[gains.switched]\nhysteresis = 0\n"
+    )
+    spec = sf.load(write(tmp_path, text))
+    assert spec.rates_hz == (50_000, 10_000, 50_000)
+    assert spec.gains == {"switched": {"hysteresis": 0.0}}  # 0 is allowed: the paper's law
+    built = sf.build(spec, fake_api)  # type: ignore[arg-type]
+    sim = sf.make_simulation(built, "switched", fake_api)  # type: ignore[arg-type]
+    assert (sim.rates_hz, sim.td, sim.omega_ref_dot) == ((50_000.0, 10_000.0, 50_000.0), 0.002, "analytic")
+    plain = sf.make_simulation(sf.build(sf.load(write(tmp_path, MINIMAL)), fake_api), "switched", fake_api)  # type: ignore[arg-type]
+    assert (plain.rates_hz, plain.td, plain.omega_ref_dot) == (None, None, "dirty")  # compiled defaults

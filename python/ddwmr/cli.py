@@ -27,7 +27,7 @@ from typing import Any, NoReturn
 import numpy as np
 
 from ddwmr import scenario_file as sf
-from ddwmr.report import summary_table, write_metrics_json, write_report_md
+from ddwmr.report import mask_empty_window, summary_table, write_metrics_json, write_report_md
 
 __all__ = ["RunResult", "Sampling", "build_parser", "main", "plan_sampling", "simulate"]
 
@@ -252,7 +252,7 @@ def simulate(sim: sf.SimulationLike, sampling: Sampling) -> RunResult:
     while collector.done < sampling.total_steps:
         collector.feed(_run_chunk(sim, min(chunk, sampling.total_steps - collector.done)))
     plot, saved = collector.result()
-    metrics = {k: float(v) for k, v in sim.metrics().items()}
+    metrics = mask_empty_window(sim.metrics())
     return RunResult(plot, saved, metrics, time.perf_counter() - started)
 
 

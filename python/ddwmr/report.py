@@ -16,6 +16,8 @@ from typing import Any
 
 __all__ = [
     "METRICS",
+    "WINDOWED",
+    "mask_empty_window",
     "SIMILAR_REL",
     "MetricInfo",
     "compare",
@@ -50,11 +52,23 @@ METRICS: tuple[MetricInfo, ...] = (
     MetricInfo("switch_freq_r", "right switching frequency", "Hz", False),
     MetricInfo("switch_freq_l", "left switching frequency", "Hz", False),
 )
+# Metrics accumulated over the t >= 2 s window; the end error is taken at the last step
+# whatever the window holds.
+WINDOWED: frozenset[str] = frozenset(m.key for m in METRICS if m.key != "pos_err_end")
 _PAIR = ("switched", "average")
 _SCENARIO_ORDER = ("nominal", "load-steps", "supply-steps")
 
 
 # --------------------------------------------------------------------------- logic
+
+
+def mask_empty_window(metrics: Mapping[str, float]) -> dict[str, float]:
+    """NaN for windowed metrics when the window had no samples (`samples` = 0, e.g. a
+    run shorter than 2 s): the simulator then reports 0, which would read as perfect."""
+    out = {k: float(v) for k, v in metrics.items()}
+    if out.get("samples", 1.0) == 0:
+        out.update({k: math.nan for k in WINDOWED if k in out})
+    return out
 
 
 def _value(metrics: Mapping[str, Any], key: str) -> float | None:
@@ -188,6 +202,23 @@ def scenario_statement(scenario: str, per_ctrl: Mapping[str, Mapping[str, Any]])
     return text + freq
 
 
+def _worse_by_scenario(worse: Sequence[tuple[str, str]]) -> str:
+    """'every ranked metric on nominal; all but X on load-steps; Y and Z on ...'."""
+    ranked = [m.key for m in METRICS if m.ranked]
+    groups: dict[str, list[str]] = {}
+    for scenario, key in worse:
+        groups.setdefault(scenario, []).append(key)
+    parts = []
+    for scenario, keys in groups.items():
+        if len(keys) == len(ranked):
+            parts.append(f"every ranked metric on {scenario}")
+        elif 2 * len(keys) > len(ranked):
+            parts.append(f"all ranked metrics but {_labels([k for k in ranked if k not in keys])} on {scenario}")
+        else:
+            parts.append(f"{_labels(keys)} on {scenario}")
+    return "; ".join(parts)
+
+
 def verdict_sentence(verdict: Verdict) -> str:
     """The closing sentence against the paper's claim (§3.3.2 and §4)."""
     claim = (
@@ -203,10 +234,11 @@ def verdict_sentence(verdict: Verdict) -> str:
     )
     if verdict.agrees:
         return f"The simulation agrees with {claim}: {tally}."
-    worse = "; ".join(f"{s}: {_labels([k])}" for s, k in verdict.average_better)
+    # Say plainly when the claim fails on most comparisons, not just "not fully".
+    judgement = "does not agree" if 2 * len(verdict.average_better) > verdict.compared else "agrees only in part"
     return (
-        f"The simulation does not fully agree with {claim}: {tally} "
-        f"(average better by more than 10 % on {worse})."
+        f"The simulation {judgement} with {claim}: {tally}. The average controller was better "
+        f"by more than 10 % on {_worse_by_scenario(verdict.average_better)}."
     )
 
 
@@ -231,13 +263,15 @@ def summary_table(runs: Sequence[Mapping[str, Any]]) -> str:
         per_ctrl = table[scenario]
         verdicts = _verdicts(per_ctrl)
         out.append(f"{scenario}")
-        header = f"  {'metric':<{width}}" + "".join(f"{c:>14}" for c in controllers) + f"  {'better':<12}"
+        ranked = all(c in per_ctrl for c in _PAIR)
+        better_head = "  better" if ranked else ""
+        header = f"  {'metric':<{width}}" + "".join(f"{c:>14}" for c in controllers) + better_head
         out.append(header.rstrip())
         for info in METRICS:
             name = f"{info.label} [{info.unit}]"
             values = (_fmt(_value(per_ctrl.get(c, {}), info.key), info.unit) for c in controllers)
             cells = "".join(f"{v:>14}" for v in values)
-            better = _better_cell(info, verdicts.get(info.key)) if len(per_ctrl) > 1 else ""
+            better = _better_cell(info, verdicts.get(info.key)) if ranked else ""
             out.append(f"  {name:<{width}}{cells}  {better}".rstrip())
         out.append("")
     if all(c in controllers for c in _PAIR):

@@ -576,8 +576,12 @@ def _config_errors(api: ModuleType, built_path: str | None, context: str,
         if built_path is None:
             raise
         key = _refine_key(context, str(exc))
-        flag = (overrides or {}).get(key)
+        overrides = overrides or {}
+        flag = overrides.get(key)
         shown = f"{key} (set by {flag})" if flag else key
+        if key.startswith("rates_hz") and "rate_hz" in overrides:
+            # The level rate was fine for the file's base rate; the override broke it.
+            shown = f"{key} (with rate_hz set by {overrides['rate_hz']})"
         raise ScenarioFileError(built_path, shown or None, str(exc)) from exc
 
 
