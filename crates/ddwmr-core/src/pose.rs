@@ -35,14 +35,124 @@ impl Pose {
     }
 }
 
-/// sin(h)/h, with its Taylor series near 0 where the quotient loses accuracy.
+/// sin(h)/h, by its Taylor series for small h (where the quotient also loses accuracy).
 #[inline]
 pub fn sinc(h: f64) -> f64 {
-    // Below 1e-4 the series' next term (h⁴/120 ≤ 1e-18) is under an ulp.
-    if h.abs() < 1e-4 {
-        1.0 - h * h / 6.0
+    // For |h| < 1e-3 the first omitted term, h⁶/5040, is below 2·10⁻²² (far under an ulp).
+    if h.abs() < SMALL_ANGLE {
+        let h2 = h * h;
+        1.0 - h2 * (1.0 / 6.0) * (1.0 - h2 * (1.0 / 20.0))
     } else {
         sin(h) / h
+    }
+}
+
+/// Below this |angle| (rad) sin and cos come from short Taylor series, exact to well under an
+/// ulp; per-step turns of a robot are ~10⁻⁵ rad, so the step never calls libm for them.
+pub const SMALL_ANGLE: f64 = 1e-3;
+
+/// sin and cos of an angle, carried along with it so that consecutive small rotations cost a
+/// few multiplications instead of a libm call.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Trig {
+    /// sin of the angle.
+    pub sin: f64,
+    /// cos of the angle.
+    pub cos: f64,
+}
+
+impl Default for Trig {
+    fn default() -> Self {
+        Self { sin: 0.0, cos: 1.0 }
+    }
+}
+
+impl Trig {
+    /// sin and cos of `a` (rad) by libm.
+    #[inline]
+    pub fn of(a: f64) -> Self {
+        let (sin, cos) = sin_cos(a);
+        Self { sin, cos }
+    }
+
+    /// sin and cos of (this angle + `h`), where `target` is that sum: by angle addition with
+    /// series for a small `h` (renormalised, so the norm cannot drift), by libm of `target`
+    /// otherwise.
+    #[inline]
+    pub fn rotated(self, h: f64, target: f64) -> Self {
+        if h.abs() >= SMALL_ANGLE {
+            return Self::of(target);
+        }
+        self.rotate_by(Self::small(h)).normalised()
+    }
+
+    /// sin and cos of a |h| < [`SMALL_ANGLE`] by their Taylor series (first omitted terms
+    /// h⁷/5040 and h⁸/40320: below 10⁻²⁴).
+    #[inline]
+    fn small(h: f64) -> Self {
+        let h2 = h * h;
+        Self {
+            sin: h * (1.0 - h2 * (1.0 / 6.0) * (1.0 - h2 * (1.0 / 20.0))),
+            cos: 1.0 - h2 * 0.5 * (1.0 - h2 * (1.0 / 12.0) * (1.0 - h2 * (1.0 / 30.0))),
+        }
+    }
+
+    /// Angle addition: this angle + `r`'s.
+    #[inline]
+    fn rotate_by(self, r: Trig) -> Self {
+        Self { sin: self.sin * r.cos + self.cos * r.sin, cos: self.cos * r.cos - self.sin * r.sin }
+    }
+
+    /// One Newton step towards sin² + cos² = 1 (enough for a pair within a few ulps of it).
+    #[inline]
+    fn normalised(self) -> Self {
+        let k = 1.5 - 0.5 * (self.sin * self.sin + self.cos * self.cos);
+        Self { sin: self.sin * k, cos: self.cos * k }
+    }
+
+    /// sin and cos of (this angle − `other`'s angle).
+    #[inline]
+    pub fn minus(self, other: Trig) -> Self {
+        Self {
+            sin: self.sin * other.cos - self.cos * other.sin,
+            cos: self.cos * other.cos + self.sin * other.sin,
+        }
+    }
+}
+
+/// A pose with the sin and cos of its heading carried along (the robot's and the reference
+/// robot's), advanced by the same exact-arc update as [`Pose::advance_arc`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TrackedPose {
+    /// The pose.
+    pub pose: Pose,
+    /// sin and cos of `pose.phi`.
+    pub trig: Trig,
+}
+
+impl TrackedPose {
+    /// Starts at `pose`.
+    pub fn new(pose: Pose) -> Self {
+        Self { pose, trig: Trig::of(pose.phi) }
+    }
+
+    /// [`Pose::advance_arc`] with the midpoint and end headings' trigonometry by rotation.
+    #[inline]
+    pub fn advance_arc(&mut self, ds: f64, dphi: f64) {
+        let half = 0.5 * dphi;
+        let chord = ds * sinc(half);
+        let (mid, end) = if half.abs() < SMALL_ANGLE {
+            // The same half-turn twice: start → midpoint → end.
+            let r = Trig::small(half);
+            let mid = self.trig.rotate_by(r);
+            (mid, mid.rotate_by(r).normalised())
+        } else {
+            (Trig::of(self.pose.phi + half), Trig::of(self.pose.phi + dphi))
+        };
+        self.pose.x += chord * mid.cos;
+        self.pose.y += chord * mid.sin;
+        self.pose.phi += dphi;
+        self.trig = end;
     }
 }
 
@@ -70,8 +180,41 @@ mod tests {
 
     #[test]
     fn sinc_series_matches_quotient_at_switch() {
-        let h = 1e-4;
-        assert!((sinc(h) - sin(h) / h).abs() < 1e-16);
+        let h = SMALL_ANGLE * 0.999;
+        assert!((sinc(h) - sin(h) / h).abs() < 2e-16);
         assert!((sinc(0.5) - sin(0.5) / 0.5).abs() == 0.0);
+    }
+
+    #[test]
+    fn small_rotations_track_libm() {
+        // 10⁶ rotations by 10⁻⁵ rad (and a few large ones) stay on sin/cos of the summed angle.
+        // The reference angle is summed with Kahan compensation: a plain sum's own rounding
+        // (~10⁻¹¹ after 10⁶ additions) would swamp what is being checked.
+        let mut t = Trig::of(0.3);
+        let (mut a, mut comp) = (0.3_f64, 0.0_f64);
+        for k in 0..1_000_000u32 {
+            let h = if k % 250_000 == 0 { 0.01 } else { 1e-5 * (1.0 + f64::from(k % 7) * 0.1) };
+            let y = h - comp;
+            let sum = a + y;
+            comp = (sum - a) - y;
+            a = sum;
+            t = t.rotated(h, a);
+        }
+        let exact = Trig::of(a);
+        assert!((t.sin - exact.sin).abs() < 1e-12 && (t.cos - exact.cos).abs() < 1e-12, "{t:?} {exact:?}");
+        let d = Trig::of(1.0).minus(Trig::of(0.25));
+        assert!((d.sin - 0.75f64.sin()).abs() < 4e-16 && (d.cos - 0.75f64.cos()).abs() < 4e-16);
+    }
+
+    #[test]
+    fn tracked_pose_matches_plain_pose() {
+        let mut a = Pose::new(0.1, 0.2, 0.3);
+        let mut b = TrackedPose::new(a);
+        for k in 0..100_000u32 {
+            let dphi = 2e-5 * (f64::from(k % 13) - 6.0);
+            a.advance_arc(1e-5, dphi);
+            b.advance_arc(1e-5, dphi);
+        }
+        assert!((a.x - b.pose.x).abs() < 1e-13 && (a.y - b.pose.y).abs() < 1e-13 && a.phi == b.pose.phi);
     }
 }

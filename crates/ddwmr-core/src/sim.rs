@@ -129,7 +129,13 @@ impl Simulation {
         let st = self.plant.state();
         let refs = self.reference.now;
         let pose_ref = self.reference.pose;
-        let sig = self.ctrl.update(&Measurement::from(&st), &pose_ref, &refs);
+        let sig = self.ctrl.update_with_trig(
+            &Measurement::from(&st),
+            self.plant.heading_trig(),
+            &pose_ref,
+            self.reference.trig,
+            &refs,
+        );
         let rec = Record {
             tick: self.tick,
             t,

@@ -2,7 +2,7 @@
 //! reference robot of eq. 3 advanced with the exact-arc update (DESIGN.md §4).
 
 use crate::error::{finite, ConfigError, Reason, Result};
-use crate::pose::Pose;
+use crate::pose::{Pose, TrackedPose, Trig};
 
 /// Fixed capacity of a segment table (no heap).
 pub const MAX_SEGMENTS: usize = 32;
@@ -204,6 +204,8 @@ impl Cursor {
 pub struct ReferenceRobot {
     /// Pose (x*, y*, φ*) at the current tick.
     pub pose: Pose,
+    /// sin and cos of φ*.
+    pub trig: Trig,
     /// References at the current tick.
     pub now: RefSample,
     cursor: Cursor,
@@ -215,7 +217,7 @@ impl ReferenceRobot {
         let mut cursor = Cursor::default();
         cursor.seek(traj, 0.0);
         let now = cursor.eval(traj, 0.0);
-        Self { pose: Pose::default(), now, cursor }
+        Self { pose: Pose::default(), trig: Trig::default(), now, cursor }
     }
 
     /// Advances from t_k to `t_next` = t_{k+1} = (k+1)·dt.
@@ -224,7 +226,9 @@ impl ReferenceRobot {
         let next = self.cursor.eval(traj, t_next);
         let ds = 0.5 * (self.now.v + next.v) * dt;
         let dphi = 0.5 * (self.now.w + next.w) * dt;
-        self.pose.advance_arc(ds, dphi);
+        let mut tp = TrackedPose { pose: self.pose, trig: self.trig };
+        tp.advance_arc(ds, dphi);
+        (self.pose, self.trig) = (tp.pose, tp.trig);
         self.now = next;
     }
 }

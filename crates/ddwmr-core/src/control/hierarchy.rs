@@ -8,8 +8,8 @@
 //!   rate of the level that uses them; ω̇* may instead be analytic ([`OmegaRefDot::Analytic`]);
 //! - ϑ is clamped to [0, E_nominal] and u_av to [0, 1]; the integral of a clamped level is
 //!   frozen while it is clamped (anti-windup);
-//! - a non-finite measurement or command latches the safe state (u = 0 on both converters)
-//!   until [`Controller::reset`]; it is counted and flagged.
+//! - a non-finite measurement or command latches the safe state (u = 0 on both converters,
+//!   every signal zeroed) until [`Controller::reset`]; it is counted and flagged.
 
 use super::average::{duty, DutyCoef, SigmaDelta};
 use super::derivative::{DerivCoef, DirtyDerivative};
@@ -17,7 +17,7 @@ use super::{flatness, kinematic, switched};
 use crate::error::{positive, Result};
 use crate::params::{AverageGains, DerivativeConfig, OmegaRefDot, Params, Robot, SwitchedGains, UpperGains};
 use crate::plant::PlantState;
-use crate::pose::Pose;
+use crate::pose::{Pose, Trig};
 use crate::runtime::rates::{Level, RateCounters, RateGroups};
 use crate::trajectory::RefSample;
 
@@ -148,6 +148,8 @@ struct Design {
     dt_m: f64,
     dt_l: f64,
     rates: RateGroups,
+    /// Every level at the base rate (the default): the counters can be skipped.
+    base_rate_only: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -217,6 +219,7 @@ impl Controller {
             dt_m,
             dt_l,
             rates,
+            base_rate_only: rates == RateGroups::default(),
         };
         Ok(Self {
             d,
@@ -254,6 +257,20 @@ impl Controller {
     /// velocities at this tick.
     #[inline]
     pub fn update(&mut self, m: &Measurement, reference: &Pose, refs: &RefSample) -> Signals {
+        self.update_with_trig(m, Trig::of(m.pose.phi), reference, Trig::of(reference.phi), refs)
+    }
+
+    /// [`update`](Self::update) with sin and cos of the measured heading φ and the reference
+    /// heading φ* supplied (the simulation carries them along with the poses).
+    #[inline]
+    pub fn update_with_trig(
+        &mut self,
+        m: &Measurement,
+        trig: Trig,
+        reference: &Pose,
+        reference_trig: Trig,
+        refs: &RefSample,
+    ) -> Signals {
         if self.out.fault {
             return self.out;
         }
@@ -261,18 +278,21 @@ impl Controller {
             return self.trip();
         }
         let d = &self.d;
-        let fire = self.counters.tick(&d.rates);
-        let mut s = self.out;
+        let fire = if d.base_rate_only { [true; 3] } else { self.counters.tick(&d.rates) };
+        let s = &mut self.out;
         let g = &d.upper;
 
         if fire[Level::High as usize] {
-            s.e = kinematic::errors(&m.pose, reference, g.k2, d.alpha);
-            s.omega_ref = kinematic::wheel_speed_refs(s.e, refs.v, refs.w, g.k1, g.k2, g.k3, &d.robot);
+            s.e = kinematic::errors_with(&m.pose, reference, g.k2, d.alpha, trig);
+            // e3 = φ* − φ, so its sin and cos follow from the two headings' without libm.
+            let e3 = reference_trig.minus(trig);
+            s.omega_ref =
+                kinematic::wheel_speed_refs_with(s.e, e3, refs.v, refs.w, g.k1, g.k2, g.k3, &d.robot);
             if d.analytic {
                 let (v, w) = kinematic::body_velocity(m.omega, &d.robot);
-                let e_dot = kinematic::error_rates(s.e, v, w, refs.v, refs.w, g.k2, d.alpha);
-                s.omega_ref_dot = kinematic::wheel_speed_ref_rates(
-                    s.e, e_dot, refs.v, refs.v_dot, refs.w_dot, g.k1, g.k2, g.k3, &d.robot,
+                let e_dot = kinematic::error_rates_with(s.e, e3, v, w, refs.v, refs.w, g.k2, d.alpha);
+                s.omega_ref_dot = kinematic::wheel_speed_ref_rates_with(
+                    s.e, e3, e_dot, refs.v, refs.v_dot, refs.w_dot, g.k1, g.k2, g.k3, &d.robot,
                 );
             }
         }
@@ -356,15 +376,14 @@ impl Controller {
         if !check.is_finite() {
             return self.trip();
         }
-        self.out = s;
-        s
+        self.out
     }
 
+    /// Enters the safe state: both switches open, every signal zeroed (none is trustworthy).
     #[cold]
     fn trip(&mut self) -> Signals {
         self.faults = self.faults.saturating_add(1);
-        self.out.u = [0.0; 2];
-        self.out.fault = true;
+        self.out = Signals { fault: true, ..Signals::default() };
         self.out
     }
 }

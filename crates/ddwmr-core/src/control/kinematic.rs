@@ -2,20 +2,20 @@
 
 use crate::math::sin_cos;
 use crate::params::Robot;
-use crate::pose::Pose;
+use crate::pose::{Pose, Trig};
 
 /// Tracking errors of eq. 4, with α = 1/K3:
 /// e1 = K2(cos φ·Δx + sin φ·Δy), e2 = K2(−sin φ·Δx + cos φ·Δy) + α·Δφ, e3 = Δφ,
 /// where Δ = reference − robot and φ is the robot's heading (e1, e2 in K2·m units; e3 rad).
 #[inline]
 pub fn errors(pose: &Pose, reference: &Pose, k2: f64, alpha: f64) -> [f64; 3] {
-    let (s, c) = sin_cos(pose.phi);
-    errors_with(pose, reference, k2, alpha, s, c)
+    errors_with(pose, reference, k2, alpha, Trig::of(pose.phi))
 }
 
 /// [`errors`] with sin φ, cos φ already known.
 #[inline]
-pub fn errors_with(pose: &Pose, reference: &Pose, k2: f64, alpha: f64, s: f64, c: f64) -> [f64; 3] {
+pub fn errors_with(pose: &Pose, reference: &Pose, k2: f64, alpha: f64, trig: Trig) -> [f64; 3] {
+    let (s, c) = (trig.sin, trig.cos);
     let dx = reference.x - pose.x;
     let dy = reference.y - pose.y;
     let dphi = reference.phi - pose.phi;
@@ -34,7 +34,23 @@ pub fn wheel_speed_refs(
     k3: f64,
     robot: &Robot,
 ) -> [f64; 2] {
-    let (s3, c3) = sin_cos(e[2]);
+    wheel_speed_refs_with(e, Trig::of(e[2]), v_ref, w_ref, k1, k2, k3, robot)
+}
+
+/// [`wheel_speed_refs`] with sin e3, cos e3 already known.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn wheel_speed_refs_with(
+    e: [f64; 3],
+    e3: Trig,
+    v_ref: f64,
+    w_ref: f64,
+    k1: f64,
+    k2: f64,
+    k3: f64,
+    robot: &Robot,
+) -> [f64; 2] {
+    let (s3, c3) = (e3.sin, e3.cos);
     let l = robot.l;
     let common = v_ref * c3 + k1 * e[0];
     let turn = v_ref * l * k2 * e[1] + l * (w_ref + k3 * s3);
@@ -47,7 +63,23 @@ pub fn wheel_speed_refs(
 /// ė3 = ω_ref − ω.
 #[inline]
 pub fn error_rates(e: [f64; 3], v: f64, w: f64, v_ref: f64, w_ref: f64, k2: f64, alpha: f64) -> [f64; 3] {
-    let (s3, c3) = sin_cos(e[2]);
+    error_rates_with(e, Trig::of(e[2]), v, w, v_ref, w_ref, k2, alpha)
+}
+
+/// [`error_rates`] with sin e3, cos e3 already known.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn error_rates_with(
+    e: [f64; 3],
+    e3: Trig,
+    v: f64,
+    w: f64,
+    v_ref: f64,
+    w_ref: f64,
+    k2: f64,
+    alpha: f64,
+) -> [f64; 3] {
+    let (s3, c3) = (e3.sin, e3.cos);
     [
         -k2 * v + (e[1] - alpha * e[2]) * w + k2 * v_ref * c3,
         -(e[0] + alpha) * w + k2 * v_ref * s3 + alpha * w_ref,
@@ -70,6 +102,36 @@ pub fn wheel_speed_ref_rates(
     robot: &Robot,
 ) -> [f64; 2] {
     let (s3, c3) = sin_cos(e[2]);
+    wheel_speed_ref_rates_with(
+        e,
+        Trig { sin: s3, cos: c3 },
+        e_dot,
+        v_ref,
+        v_ref_dot,
+        w_ref_dot,
+        k1,
+        k2,
+        k3,
+        robot,
+    )
+}
+
+/// [`wheel_speed_ref_rates`] with sin e3, cos e3 already known.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn wheel_speed_ref_rates_with(
+    e: [f64; 3],
+    e3: Trig,
+    e_dot: [f64; 3],
+    v_ref: f64,
+    v_ref_dot: f64,
+    w_ref_dot: f64,
+    k1: f64,
+    k2: f64,
+    k3: f64,
+    robot: &Robot,
+) -> [f64; 2] {
+    let (s3, c3) = (e3.sin, e3.cos);
     let l = robot.l;
     let common = v_ref_dot * c3 - v_ref * s3 * e_dot[2] + k1 * e_dot[0];
     let turn = l * k2 * (v_ref_dot * e[1] + v_ref * e_dot[1]) + l * (w_ref_dot + k3 * c3 * e_dot[2]);

@@ -8,7 +8,7 @@ use nalgebra::{Matrix4, Vector4};
 
 use crate::error::{positive, Result};
 use crate::params::Params;
-use crate::pose::Pose;
+use crate::pose::{Pose, TrackedPose, Trig};
 pub use wheel::{Discretisation, PlantModel};
 
 /// Plant signals at one instant. Index 0 = right, 1 = left.
@@ -34,7 +34,7 @@ pub struct Plant {
     dt: f64,
     squarings: u32,
     x: [Vector4<f64>; 2],
-    pose: Pose,
+    pose: TrackedPose,
     disc: [Discretisation; 2],
     r_scale: [f64; 2],
     e_scale: [f64; 2],
@@ -53,7 +53,7 @@ impl Plant {
             dt,
             squarings: 0,
             x: [Vector4::zeros(); 2],
-            pose,
+            pose: TrackedPose::new(pose),
             disc: [Discretisation {
                 phi: Matrix4::identity(),
                 gamma: Vector4::zeros(),
@@ -137,7 +137,7 @@ impl Plant {
     pub fn state(&self) -> PlantState {
         let [r, l] = &self.x;
         PlantState {
-            pose: self.pose,
+            pose: self.pose.pose,
             i: [r[0], l[0]],
             v: [r[1], l[1]],
             ia: [r[2], l[2]],
@@ -145,10 +145,17 @@ impl Plant {
         }
     }
 
+    /// sin and cos of the robot's heading, carried along with it (saves the controller a libm
+    /// call per tick).
+    #[inline]
+    pub fn heading_trig(&self) -> Trig {
+        self.pose.trig
+    }
+
     /// Back to rest at `pose` with nominal R and E.
     pub fn reset(&mut self, pose: Pose) {
         self.x = [Vector4::zeros(); 2];
-        self.pose = pose;
+        self.pose = TrackedPose::new(pose);
         self.set_scales([1.0; 2], [1.0; 2]);
     }
 

@@ -1,0 +1,459 @@
+"""The switched closed loop written in plain Python: what a user would write without ``ddwmr``.
+
+Same model and conventions as the ``ddwmr`` core (DESIGN.md), so the two agree to rounding:
+
+- plant: the coupled Buck converter + DC motor of each wheel, state [i, v, i_a, ω], advanced
+  with the exact zero-order hold of the held switch state. Φ, Γ and the ω row of Ψ, Υ come from
+  one ``scipy.linalg.expm`` of the 9×9 augmented matrix [A 0 B; I 0 0; 0 0 0]·dt, computed once
+  per wheel and distinct load R (a scenario's R steps switch between cached tables). The pose
+  moves along the exact arc of the two wheel-angle increments;
+- reference robot: Table 1's Bézier segments (eq. 47) read with a cursor, advanced along an
+  exact arc with the trapezoid of v_ref and ω_ref over the tick;
+- controller (nominal parameters only): kinematic errors eq. 4 and wheel speed references eq. 8–9;
+  flatness voltage eq. 19/21 with ϑ clamped to [0, E] and its integral frozen while clamped;
+  sliding surface s = i − i*, i* = C·v̇* + v*/R + Kp·e + Ki·∫e (eq. 29–30), u = 0 for s ≥ 0 else 1;
+  ω̇* and v̇* are dirty derivatives (T_d = 1 ms, backward Euler, primed with the first sample);
+  integrals are explicit rectangles (the value used at tick k sums the errors of ticks < k);
+- within tick k: apply the scenario change due at t_k, read the plant at t_k, run the three
+  levels, hold u_k over [t_k, t_{k+1}), advance the plant, then the reference robot.
+
+Floats and ``math`` in the loop; numpy only for the 4×4 discretisation. :func:`closed_loop` is
+written so that numba can compile the same source unchanged (:func:`run_numba`, optional).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any, Protocol, TypedDict
+
+import numpy as np
+from scipy.linalg import expm
+
+# --- parameters (paper §2.2, §3.2; DESIGN.md §2) ------------------------------------------------
+
+R_WHEEL = 0.075  # wheel radius r, m
+L_HALF = 0.19  # half track l, m
+TAU = (0.02, 0.02)  # motor time constants τ_j, s
+K_MOTOR = (0.634, 0.580)  # motor gains K_j, (rad/s)/V
+KE = KM = 1.2  # assumed back-EMF / torque constants, V·s/rad
+RA = 1.5  # assumed armature resistance, Ω
+LA = 2e-3  # assumed armature inductance, H
+L_BUCK = (10.129e-3, 10.6e-3)  # inductances L_j, H
+C_BUCK = (220e-6, 220e-6)  # capacitances C_j, F
+R_LOAD = (100.0, 100.0)  # loads R_j, Ω
+E_SUPPLY = (28.0, 28.0)  # supplies E_j, V
+
+K1, K2, K3 = 3.0, 2.0, 3.0  # kinematic gains
+ZETA1, WN1 = 0.4, 10.0  # flatness loop damping and natural frequency
+KP_V, KI_V = 45.0, 100.0  # PI of the voltage loop
+TD = 1e-3  # dirty-derivative time constant, s
+
+# Table 1: (t0, t1, v0, v1, w0, w1), v in m/s, ω in rad/s.
+PAPER_SEGMENTS: tuple[tuple[float, float, float, float, float, float], ...] = (
+    (0.0, 1.0, 0.0, 0.5, 0.0, 0.0),
+    (1.0, 2.0, 0.5, 0.5, 0.0, 0.0),
+    (2.0, 3.0, 0.5, 0.3, 0.0, 0.9),
+    (3.0, 6.5, 0.3, 0.3, 0.9, 0.9),
+    (6.5, 9.0, 0.3, 0.3, 0.9, -0.9),
+    (9.0, 12.5, 0.3, 0.3, -0.9, -0.9),
+    (12.5, 15.8, 0.3, 0.3, -0.9, 0.0),
+    (15.8, 16.8, 0.3, 0.0, 0.0, 0.0),
+)
+
+# (t, quantity "R"/"E", factor of nominal, converter "both"/"right"/"left"); absolute factors.
+EventTuple = tuple[float, str, float, str]
+BUILTIN_EVENTS: dict[str, tuple[EventTuple, ...]] = {
+    "nominal": (),
+    "load-steps": ((3.0, "R", 0.09, "both"), (8.0, "R", 1.0, "both"), (13.0, "R", 0.09, "both")),
+    "supply-steps": ((3.0, "E", 0.65, "both"), (8.0, "E", 1.0, "both"), (13.0, "E", 0.65, "both")),
+}
+
+
+class EventLike(Protocol):
+    """Anything with the fields of ``ddwmr.Event``."""
+
+    @property
+    def t(self) -> float: ...
+    @property
+    def quantity(self) -> str: ...
+    @property
+    def scale(self) -> float: ...
+    @property
+    def converter(self) -> str: ...
+
+
+class TrajectoryLike(Protocol):
+    @property
+    def segments(self) -> Sequence[Sequence[float]]: ...
+
+
+class ScenarioLike(Protocol):
+    """Anything shaped like ``ddwmr.Scenario`` (a trajectory and R/E events)."""
+
+    @property
+    def trajectory(self) -> TrajectoryLike: ...
+    @property
+    def events(self) -> Iterable[EventLike]: ...
+
+
+class BaselineResult(TypedDict):
+    """What :func:`run_baseline` returns. Pose and signals are those of the last tick's record
+    (t = t_{n−1}, like the last row of ``ddwmr.Simulation.run``); ``*_end`` is the pose after the
+    last plant step (t_n); ``u_r``, ``u_l`` are the switch states of every tick."""
+
+    ticks: int
+    t: float
+    x: float
+    y: float
+    phi: float
+    x_ref: float
+    y_ref: float
+    phi_ref: float
+    omega_r: float
+    omega_l: float
+    v_r: float
+    v_l: float
+    i_r: float
+    i_l: float
+    x_end: float
+    y_end: float
+    phi_end: float
+    u_r: list[float]
+    u_l: list[float]
+    discretisations: int
+
+
+# --- plant discretisation -----------------------------------------------------------------------
+
+
+def motor_friction_inertia(tau: float, k: float) -> tuple[float, float]:
+    """b and J from eq. 14 so that the armature model's first-order fit is exactly (τ, K)."""
+    return (KM / k - KE * KM) / RA, tau * (KM / k) / RA
+
+
+def wheel_matrices(j: int, r_load: float) -> tuple[np.ndarray, np.ndarray]:
+    """Continuous (A, B) of wheel ``j`` (0 right, 1 left) with load ``r_load`` Ω; input w = E·u."""
+    lb, c = L_BUCK[j], C_BUCK[j]
+    b, jm = motor_friction_inertia(TAU[j], K_MOTOR[j])
+    a = np.array(
+        [
+            [0.0, -1.0 / lb, 0.0, 0.0],
+            [1.0 / c, -1.0 / (r_load * c), -1.0 / c, 0.0],
+            [0.0, 1.0 / LA, -RA / LA, -KE / LA],
+            [0.0, 0.0, KM / jm, -b / jm],
+        ]
+    )
+    return a, np.array([1.0 / lb, 0.0, 0.0, 0.0])
+
+
+def discretise(j: int, r_load: float, dt: float) -> list[float]:
+    """Exact ZOH of wheel ``j`` over ``dt`` as 25 floats: Φ row-major (16), Γ (4), the ω row of
+    Ψ = ∫e^{Aτ}dτ (4) and the ω entry of Υ (1), from expm of [A 0 B; I 0 0; 0 0 0]·dt."""
+    a, b = wheel_matrices(j, r_load)
+    m = np.zeros((9, 9))
+    m[:4, :4] = a * dt
+    m[:4, 8] = b * dt
+    m[4:8, :4] = np.eye(4) * dt
+    f = expm(m)
+    return [float(v) for v in (*f[:4, :4].ravel(), *f[:4, 8], *f[7, :4], f[7, 8])]
+
+
+# --- scenario -----------------------------------------------------------------------------------
+
+
+def tick_at(t: float, rate_hz: float) -> int:
+    """First tick k with k·dt ≥ t, tolerant to the rounding of t·rate (as the core's)."""
+    x = t * rate_hz
+    n = round(x)
+    k = n if abs(x - n) <= 1e-9 * max(abs(n), 1.0) else math.ceil(x)
+    return max(int(k), 0)
+
+
+def scenario_parts(scenario: str | ScenarioLike) -> tuple[list[list[float]], list[EventTuple]]:
+    """Segments and events of a built-in scenario name or a ``ddwmr.Scenario``-like object."""
+    if isinstance(scenario, str):
+        if scenario not in BUILTIN_EVENTS:
+            raise ValueError(f"scenario = {scenario!r}: must be one of {', '.join(BUILTIN_EVENTS)}")
+        segs: Sequence[Sequence[float]] = PAPER_SEGMENTS
+        events = list(BUILTIN_EVENTS[scenario])
+    else:
+        segs = scenario.trajectory.segments
+        events = [(float(e.t), str(e.quantity), float(e.scale), str(e.converter)) for e in scenario.events]
+    rows = [[float(v) for v in s] + [1.0 / (float(s[1]) - float(s[0]))] for s in segs]
+    return rows, sorted(events, key=lambda e: e[0])  # stable: equal times keep their order
+
+
+def schedule(
+    events: Sequence[EventTuple], rate_hz: float, dt: float
+) -> tuple[list[list[float]], list[int], list[list[int]], list[list[float]], list[list[float]]]:
+    """Compiles the events for one rate: (discretisation tables, the ticks that change something,
+    per change the table index of each wheel, per change the supply voltage of each wheel, and
+    the initial [table indices, voltages]). One expm per wheel and distinct R factor."""
+    tables: list[list[float]] = []
+    cache: dict[tuple[int, float], int] = {}
+
+    def table(j: int, r_scale: float) -> int:
+        key = (j, r_scale)
+        if key not in cache:
+            cache[key] = len(tables)
+            tables.append(discretise(j, R_LOAD[j] * r_scale, dt))
+        return cache[key]
+
+    r, e = [1.0, 1.0], [1.0, 1.0]
+    ticks: list[int] = []
+    ids: list[list[int]] = []
+    volts: list[list[float]] = []
+    initial = [[float(table(0, 1.0)), float(table(1, 1.0))], [E_SUPPLY[0], E_SUPPLY[1]]]
+    for t, quantity, scale, converter in events:
+        target = r if quantity == "R" else e
+        for j, name in enumerate(("right", "left")):
+            if converter in ("both", name):
+                target[j] = scale
+        k = tick_at(t, rate_hz)
+        if ticks and ticks[-1] == k:  # same tick as the previous event: one change
+            ticks.pop()
+            ids.pop()
+            volts.pop()
+        ticks.append(k)
+        ids.append([table(0, r[0]), table(1, r[1])])
+        volts.append([E_SUPPLY[j] * (e[j] if math.isfinite(e[j]) and e[j] > 0.0 else 0.0) for j in range(2)])
+    return tables, ticks, ids, volts, initial
+
+
+# --- the loop -----------------------------------------------------------------------------------
+
+
+def closed_loop(
+    n: int,
+    dt: float,
+    segs: Any,
+    tables: Any,
+    ev_tick: Any,
+    ev_table: Any,
+    ev_volts: Any,
+    table0_r: int,
+    table0_l: int,
+    u_r_out: Any,
+    u_l_out: Any,
+) -> tuple[float, ...]:
+    """Runs ``n`` ticks from rest at the origin; writes u_r, u_l of each tick; returns the last
+    record's (x, y, φ, x*, y*, φ*, ω_r, ω_l, v_r, v_l, i_r, i_l) and the pose at t_n.
+
+    Containers are indexable by position: lists of floats here, numpy arrays under numba."""
+    r, l = R_WHEEL, L_HALF
+    alpha = 1.0 / K3
+    kp_w, ki_w = 2.0 * ZETA1 * WN1, WN1 * WN1
+    zeta = [1.0 / TAU[0], 1.0 / TAU[1]]
+    phi_m = [K_MOTOR[0] / TAU[0], K_MOTOR[1] / TAU[1]]
+    e_max = [E_SUPPLY[0], E_SUPPLY[1]]
+    cap = [C_BUCK[0], C_BUCK[1]]
+    inv_load = [1.0 / R_LOAD[0], 1.0 / R_LOAD[1]]
+    gain = 1.0 / (TD + dt)  # dirty derivative d_k = (x_k − z_{k−1})/(T_d + dt)
+    inv_r = 1.0 / r
+
+    # plant: per wheel i, v, i_a, ω; the pose; the applied supply and ZOH table of each wheel
+    cur = [0.0, 0.0]
+    vol = [0.0, 0.0]
+    ia = [0.0, 0.0]
+    om = [0.0, 0.0]
+    px, py, pphi = 0.0, 0.0, 0.0
+    supply = [E_SUPPLY[0], E_SUPPLY[1]]
+    tab = [table0_r, table0_l]
+    dth = [0.0, 0.0]
+    # controller state per wheel
+    int_w = [0.0, 0.0]
+    z_w = [0.0, 0.0]
+    int_v = [0.0, 0.0]
+    z_v = [0.0, 0.0]
+    w_ref = [0.0, 0.0]
+    # reference robot
+    rx, ry, rphi = 0.0, 0.0, 0.0
+    seg = 0
+    nseg = len(segs)
+    v_prev, w_prev = 0.0, 0.0
+    ev = 0
+    nev = len(ev_tick)
+    last = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+    for k in range(n + 1):
+        # reference velocities at t_k (cursor: at most one segment per tick)
+        t = k * dt
+        if seg < nseg and t >= segs[seg][1]:
+            seg += 1
+        if seg >= nseg:
+            v_r, w_r = segs[nseg - 1][3], segs[nseg - 1][5]
+        else:
+            sg = segs[seg]
+            s = (t - sg[0]) * sg[6]
+            s = 0.0 if s < 0.0 else (1.0 if s > 1.0 else s)
+            p = s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
+            v_r = sg[2] + (sg[3] - sg[2]) * p
+            w_r = sg[4] + (sg[5] - sg[4]) * p
+        if k > 0:  # reference pose from t_{k−1} to t_k along an exact arc
+            ds = 0.5 * (v_prev + v_r) * dt
+            dphi = 0.5 * (w_prev + w_r) * dt
+            half = 0.5 * dphi
+            f = 1.0 - half * half / 6.0 if abs(half) < 1e-4 else math.sin(half) / half
+            chord = ds * f
+            rx += chord * math.cos(rphi + half)
+            ry += chord * math.sin(rphi + half)
+            rphi += dphi
+        if k == n:
+            break
+        v_prev, w_prev = v_r, w_r
+
+        # scenario change due at t_k
+        if ev < nev and ev_tick[ev] == k:
+            for j in range(2):
+                tab[j] = ev_table[ev][j]
+                supply[j] = ev_volts[ev][j]
+            ev += 1
+
+        # high level: errors (eq. 4) and wheel speed references (eq. 8–9)
+        sp, cp = math.sin(pphi), math.cos(pphi)
+        dx, dy, dp = rx - px, ry - py, rphi - pphi
+        e1 = K2 * (cp * dx + sp * dy)
+        e2 = K2 * (cp * dy - sp * dx) + alpha * dp
+        e3 = dp
+        common = v_r * math.cos(e3) + K1 * e1
+        turn = v_r * l * K2 * e2 + l * (w_r + K3 * math.sin(e3))
+        w_ref[0] = (common + turn) * inv_r
+        w_ref[1] = (common - turn) * inv_r
+
+        if k == n - 1:  # the last record: the state at t_{n−1}
+            last = (px, py, pphi, rx, ry, rphi, om[0], om[1], vol[0], vol[1], cur[0], cur[1])
+        for j in range(2):
+            # medium level: flatness voltage (eq. 19, 21), clamped, anti-windup
+            wr = w_ref[j]
+            if k == 0:
+                z_w[j] = wr
+            wr_dot = (wr - z_w[j]) * gain
+            z_w[j] = wr - TD * wr_dot
+            delta = wr_dot - kp_w * (om[j] - wr) - ki_w * int_w[j]
+            raw = (delta + zeta[j] * om[j]) / phi_m[j]
+            theta = 0.0 if raw < 0.0 else (e_max[j] if raw > e_max[j] else raw)
+            if theta == raw:
+                int_w[j] += (om[j] - wr) * dt
+            # low level: reference current (eq. 29–30) and switch (eq. 28)
+            if k == 0:
+                z_v[j] = theta
+            th_dot = (theta - z_v[j]) * gain
+            z_v[j] = theta - TD * th_dot
+            i_star = cap[j] * th_dot + theta * inv_load[j] + KP_V * (theta - vol[j]) + KI_V * int_v[j]
+            u = 0.0 if cur[j] - i_star >= 0.0 else 1.0
+            int_v[j] += (theta - vol[j]) * dt
+            if j == 0:
+                u_r_out[k] = u
+            else:
+                u_l_out[k] = u
+
+            # plant: exact ZOH of this wheel with w = E·u held over the tick
+            d = tables[tab[j]]
+            w = supply[j] * u
+            x0, x1, x2, x3 = cur[j], vol[j], ia[j], om[j]
+            dth[j] = d[20] * x0 + d[21] * x1 + d[22] * x2 + d[23] * x3 + d[24] * w
+            cur[j] = d[0] * x0 + d[1] * x1 + d[2] * x2 + d[3] * x3 + d[16] * w
+            vol[j] = d[4] * x0 + d[5] * x1 + d[6] * x2 + d[7] * x3 + d[17] * w
+            ia[j] = d[8] * x0 + d[9] * x1 + d[10] * x2 + d[11] * x3 + d[18] * w
+            om[j] = d[12] * x0 + d[13] * x1 + d[14] * x2 + d[15] * x3 + d[19] * w
+
+        # robot pose along the exact arc of the two wheel-angle increments
+        ds = 0.5 * r * (dth[0] + dth[1])
+        dphi = r * (dth[0] - dth[1]) / (2.0 * l)
+        half = 0.5 * dphi
+        f = 1.0 - half * half / 6.0 if abs(half) < 1e-4 else math.sin(half) / half
+        chord = ds * f
+        px += chord * math.cos(pphi + half)
+        py += chord * math.sin(pphi + half)
+        pphi += dphi
+
+    return last + (px, py, pphi)
+
+
+def _result(n: int, dt: float, out: tuple[float, ...], u_r: list[float], u_l: list[float], ntab: int) -> BaselineResult:
+    return BaselineResult(
+        ticks=n,
+        t=(n - 1) * dt,
+        x=out[0],
+        y=out[1],
+        phi=out[2],
+        x_ref=out[3],
+        y_ref=out[4],
+        phi_ref=out[5],
+        omega_r=out[6],
+        omega_l=out[7],
+        v_r=out[8],
+        v_l=out[9],
+        i_r=out[10],
+        i_l=out[11],
+        x_end=out[12],
+        y_end=out[13],
+        phi_end=out[14],
+        u_r=u_r,
+        u_l=u_l,
+        discretisations=ntab,
+    )
+
+
+def run_baseline(seconds: float, rate_hz: float, scenario: str | ScenarioLike = "nominal") -> BaselineResult:
+    """The switched closed loop over ``seconds`` (rounded to whole ticks) at ``rate_hz``, on a
+    built-in scenario name or a ``ddwmr.Scenario``-like object (its trajectory and R/E events)."""
+    if not (rate_hz > 0.0 and math.isfinite(rate_hz)):
+        raise ValueError(f"rate_hz = {rate_hz}: must be positive and finite")
+    dt = 1.0 / rate_hz
+    n = tick_at(seconds, rate_hz)
+    if n < 1:
+        raise ValueError(f"seconds = {seconds}: must cover at least one tick")
+    segs, events = scenario_parts(scenario)
+    tables, ticks, ids, volts, init = schedule(events, rate_hz, dt)
+    u_r = [0.0] * n
+    u_l = [0.0] * n
+    out = closed_loop(n, dt, segs, tables, ticks, ids, volts, int(init[0][0]), int(init[0][1]), u_r, u_l)
+    return _result(n, dt, out, u_r, u_l, len(tables))
+
+
+# --- optional: the same source compiled by numba --------------------------------------------------
+
+_NUMBA_LOOP: Callable[..., tuple[float, ...]] | None = None
+
+
+def numba_available() -> bool:
+    """Whether numba can be imported (it is optional)."""
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def run_numba(seconds: float, rate_hz: float, scenario: str | ScenarioLike = "nominal") -> BaselineResult:
+    """:func:`run_baseline` with :func:`closed_loop` compiled by ``numba.njit`` (compiled on the
+    first call; raises ImportError without numba)."""
+    global _NUMBA_LOOP
+    if _NUMBA_LOOP is None:
+        import numba
+
+        _NUMBA_LOOP = numba.njit(cache=False)(closed_loop)
+    dt = 1.0 / rate_hz
+    n = tick_at(seconds, rate_hz)
+    if n < 1:
+        raise ValueError(f"seconds = {seconds}: must cover at least one tick")
+    segs, events = scenario_parts(scenario)
+    tables, ticks, ids, volts, init = schedule(events, rate_hz, dt)
+    u_r = np.zeros(n)
+    u_l = np.zeros(n)
+    out = _NUMBA_LOOP(
+        n,
+        dt,
+        np.array(segs, dtype=np.float64),
+        np.array(tables, dtype=np.float64),
+        np.array(ticks, dtype=np.int64),
+        np.array(ids, dtype=np.int64).reshape(len(ticks), 2),
+        np.array(volts, dtype=np.float64).reshape(len(ticks), 2),
+        int(init[0][0]),
+        int(init[0][1]),
+        u_r,
+        u_l,
+    )
+    return _result(n, dt, tuple(float(v) for v in out), u_r.tolist(), u_l.tolist(), len(tables))
