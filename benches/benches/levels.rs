@@ -1,0 +1,86 @@
+//! Criterion benchmarks of the pieces: each control level alone, the plant alone, the ZOH
+//! rediscretisation that a load event triggers, and a whole 16.8 s closed-loop run at 50 kHz.
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use ddwmr_core::control::average::{duty, DutyCoef, SigmaDelta};
+use ddwmr_core::control::{flatness, kinematic, switched};
+use ddwmr_core::{
+    AverageGains, ControllerKind, Params, Plant, PlantModel, Pose, Robot, Scenario, SimConfig, Simulation,
+};
+
+fn levels(c: &mut Criterion) {
+    let robot = Robot::default();
+    let (pose, reference) = (Pose::new(0.4, 0.3, 1.2), Pose::new(0.41, 0.29, 1.21));
+    c.bench_function("level/high_kinematic", |b| {
+        b.iter(|| {
+            let e = kinematic::errors(black_box(&pose), black_box(&reference), 2.0, 1.0 / 3.0);
+            kinematic::wheel_speed_refs(e, black_box(0.3), black_box(0.9), 3.0, 2.0, 3.0, &robot)
+        })
+    });
+    c.bench_function("level/medium_flatness_one_wheel", |b| {
+        b.iter(|| flatness::voltage(black_box(6.0), black_box(6.1), 0.5, 0.01, 50.0, 31.7, 8.0, 100.0))
+    });
+    c.bench_function("level/low_switched_one_wheel", |b| {
+        b.iter(|| {
+            let i_ref =
+                switched::current_ref(black_box(10.0), black_box(10.1), 5.0, 0.01, 220e-6, 0.01, 45.0, 100.0);
+            switched::switch(black_box(1.5) - i_ref, 0.0, 0.0)
+        })
+    });
+    let coef = DutyCoef::new(10.129e-3, 220e-6, 100.0, 28.0);
+    let betas = AverageGains::default().betas();
+    let mut sd = SigmaDelta::default();
+    c.bench_function("level/low_average_one_wheel_with_sigma_delta", |b| {
+        b.iter(|| {
+            let d = duty(black_box(10.0), 3.0, black_box(10.1), 5.0, 1.0, 1e-4, &coef, betas);
+            sd.step(d.clamp(0.0, 1.0))
+        })
+    });
+}
+
+fn plant(c: &mut Criterion) {
+    let mut p = Plant::new(PlantModel::Coupled, Params::default(), 50_000.0, Pose::default()).expect("valid");
+    let mut k = 0u32;
+    c.bench_function("plant/step_both_wheels_and_pose", |b| {
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            p.step(black_box([f64::from(k & 1), f64::from((k >> 1) & 1)]))
+        })
+    });
+    let mut p = Plant::new(PlantModel::Coupled, Params::default(), 50_000.0, Pose::default()).expect("valid");
+    p.reserve_load_scale(0.09);
+    let mut low = false;
+    c.bench_function("plant/rediscretise_one_wheel", |b| {
+        b.iter(|| {
+            low = !low;
+            let r = if low { 0.09 } else { 1.0 };
+            p.set_scales(black_box([r, 1.0]), [1.0, 1.0])
+        })
+    });
+}
+
+fn whole_run(c: &mut Criterion) {
+    let mut g = c.benchmark_group("run_16_8_s_at_50_khz");
+    g.sample_size(10);
+    for (name, kind) in [("switched", ControllerKind::Switched), ("average", ControllerKind::Average)] {
+        let mut sim =
+            Simulation::new(SimConfig::paper(kind, 50_000.0), &Scenario::load_steps()).expect("valid");
+        let n = sim.ticks_for(16.8);
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                sim.reset();
+                let mut x = 0.0;
+                for _ in 0..n {
+                    x = sim.step().pose.x;
+                }
+                x
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, levels, plant, whole_run);
+criterion_main!(benches);
