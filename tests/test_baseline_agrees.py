@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -36,11 +37,17 @@ def _scenarios() -> dict[str, object]:
     }
 
 
-@pytest.mark.parametrize("name", list(_scenarios()))
-def test_baseline_matches_core(name: str) -> None:
+CASES = [(name, (0.0, 0.0, 0.0)) for name in _scenarios()] + [
+    # Off the reference: large errors clamp ϑ (anti-windup) early on.
+    ("nominal", (-0.05, 0.08, 0.4)),
+]
+
+
+@pytest.mark.parametrize(("name", "pose"), CASES)
+def test_baseline_matches_core(name: str, pose: tuple[float, float, float]) -> None:
     scenario = _scenarios()[name]
-    res = baseline.run_baseline(SECONDS, RATE_HZ, scenario)  # type: ignore[arg-type]
-    sim = ddwmr.Simulation("switched", scenario, rate_hz=RATE_HZ)
+    res = baseline.run_baseline(SECONDS, RATE_HZ, scenario, initial_pose=pose)  # type: ignore[arg-type]
+    sim = ddwmr.Simulation("switched", scenario, rate_hz=RATE_HZ, initial_pose=pose)
     out = sim.run(seconds=SECONDS)
     after = sim.step()  # its pose is the state after the last step of run()
 
@@ -54,12 +61,25 @@ def test_baseline_matches_core(name: str) -> None:
     assert math.hypot(res["x"] - out["x"][-1], res["y"] - out["y"][-1]) <= TOL_M
     assert math.hypot(res["x_end"] - after.x, res["y_end"] - after.y) <= TOL_M
     assert abs(res["phi_end"] - after.phi) <= TOL_M
-    assert math.hypot(res["x_ref"] - out["x_ref"][-1], res["y_ref"] - out["y_ref"][-1]) <= TOL_M
+    # The other signals of the last record, to rounding.
+    flat: dict[str, Any] = dict(res)
+    for sig in ("x_ref", "y_ref", "phi_ref"):
+        assert flat[sig] == pytest.approx(float(out[sig][-1]), rel=1e-12, abs=1e-15), sig
+    for sig in ("e1", "e2", "e3", "omega_r_ref", "omega_l_ref", "v_r_ref", "v_l_ref"):
+        assert flat[sig] == pytest.approx(float(out[sig][-1]), rel=1e-9, abs=1e-12), sig
     for sig in ("omega_r", "omega_l", "v_r", "v_l", "i_r", "i_l"):
-        assert res[sig] == pytest.approx(float(out[sig][-1]), rel=1e-9, abs=1e-9), sig
+        assert flat[sig] == pytest.approx(float(out[sig][-1]), rel=1e-9, abs=1e-12), sig
     # The robot did move, and the switches did switch.
-    assert res["x_end"] > 1e-3
-    assert 0 < sum(res["u_r"]) < n and 0 < sum(res["u_l"]) < n
+    assert abs(res["x_end"] - pose[0]) > 1e-3
+    assert 0 < sum(res["u_r"]) + sum(res["u_l"]) < 2 * n
+
+
+def test_the_offset_case_saturates() -> None:
+    """The last case of CASES exercises the clamp of ϑ and the frozen integral."""
+    name, pose = CASES[-1]
+    sim = ddwmr.Simulation("switched", _scenarios()[name], rate_hz=RATE_HZ, initial_pose=pose)
+    n = baseline.tick_at(SECONDS, RATE_HZ)
+    assert sum(1 for _ in range(n) if sim.step().saturation) > 10
 
 
 def test_events_change_the_loop() -> None:

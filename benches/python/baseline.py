@@ -116,6 +116,13 @@ class BaselineResult(TypedDict):
     v_l: float
     i_r: float
     i_l: float
+    e1: float
+    e2: float
+    e3: float
+    omega_r_ref: float
+    omega_l_ref: float
+    v_r_ref: float
+    v_l_ref: float
     x_end: float
     y_end: float
     phi_end: float
@@ -234,11 +241,13 @@ def closed_loop(
     ev_volts: Any,
     table0_r: int,
     table0_l: int,
+    pose0: tuple[float, float, float],
     u_r_out: Any,
     u_l_out: Any,
 ) -> tuple[float, ...]:
-    """Runs ``n`` ticks from rest at the origin; writes u_r, u_l of each tick; returns the last
-    record's (x, y, φ, x*, y*, φ*, ω_r, ω_l, v_r, v_l, i_r, i_l) and the pose at t_n.
+    """Runs ``n`` ticks from rest at ``pose0`` (the reference robot starts at the origin); writes
+    u_r, u_l of each tick; returns the last record's (x, y, φ, x*, y*, φ*, ω_r, ω_l, v_r, v_l,
+    i_r, i_l, e1, e2, e3, ω_r*, ω_l*, ϑ_r, ϑ_l) and then the pose at t_n.
 
     Containers are indexable by position: lists of floats here, numpy arrays under numba."""
     r, l = R_WHEEL, L_HALF
@@ -257,7 +266,7 @@ def closed_loop(
     vol = [0.0, 0.0]
     ia = [0.0, 0.0]
     om = [0.0, 0.0]
-    px, py, pphi = 0.0, 0.0, 0.0
+    px, py, pphi = pose0
     supply = [E_SUPPLY[0], E_SUPPLY[1]]
     tab = [table0_r, table0_l]
     dth = [0.0, 0.0]
@@ -267,14 +276,17 @@ def closed_loop(
     int_v = [0.0, 0.0]
     z_v = [0.0, 0.0]
     w_ref = [0.0, 0.0]
+    v_ref = [0.0, 0.0]
+    u = [0.0, 0.0]
     # reference robot
     rx, ry, rphi = 0.0, 0.0, 0.0
     seg = 0
     nseg = len(segs)
-    v_prev, w_prev = 0.0, 0.0
+    v_star_prev, w_star_prev = 0.0, 0.0
     ev = 0
     nev = len(ev_tick)
     last = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    last_ctrl = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
     for k in range(n + 1):
         # reference velocities at t_k (cursor: at most one segment per tick)
@@ -282,17 +294,17 @@ def closed_loop(
         if seg < nseg and t >= segs[seg][1]:
             seg += 1
         if seg >= nseg:
-            v_r, w_r = segs[nseg - 1][3], segs[nseg - 1][5]
+            v_star, w_star = segs[nseg - 1][3], segs[nseg - 1][5]
         else:
             sg = segs[seg]
             s = (t - sg[0]) * sg[6]
             s = 0.0 if s < 0.0 else (1.0 if s > 1.0 else s)
             p = s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
-            v_r = sg[2] + (sg[3] - sg[2]) * p
-            w_r = sg[4] + (sg[5] - sg[4]) * p
+            v_star = sg[2] + (sg[3] - sg[2]) * p
+            w_star = sg[4] + (sg[5] - sg[4]) * p
         if k > 0:  # reference pose from t_{k−1} to t_k along an exact arc
-            ds = 0.5 * (v_prev + v_r) * dt
-            dphi = 0.5 * (w_prev + w_r) * dt
+            ds = 0.5 * (v_star_prev + v_star) * dt
+            dphi = 0.5 * (w_star_prev + w_star) * dt
             half = 0.5 * dphi
             f = 1.0 - half * half / 6.0 if abs(half) < 1e-4 else math.sin(half) / half
             chord = ds * f
@@ -301,7 +313,7 @@ def closed_loop(
             rphi += dphi
         if k == n:
             break
-        v_prev, w_prev = v_r, w_r
+        v_star_prev, w_star_prev = v_star, w_star
 
         # scenario change due at t_k
         if ev < nev and ev_tick[ev] == k:
@@ -316,13 +328,11 @@ def closed_loop(
         e1 = K2 * (cp * dx + sp * dy)
         e2 = K2 * (cp * dy - sp * dx) + alpha * dp
         e3 = dp
-        common = v_r * math.cos(e3) + K1 * e1
-        turn = v_r * l * K2 * e2 + l * (w_r + K3 * math.sin(e3))
+        common = v_star * math.cos(e3) + K1 * e1
+        turn = v_star * l * K2 * e2 + l * (w_star + K3 * math.sin(e3))
         w_ref[0] = (common + turn) * inv_r
         w_ref[1] = (common - turn) * inv_r
 
-        if k == n - 1:  # the last record: the state at t_{n−1}
-            last = (px, py, pphi, rx, ry, rphi, om[0], om[1], vol[0], vol[1], cur[0], cur[1])
         for j in range(2):
             # medium level: flatness voltage (eq. 19, 21), clamped, anti-windup
             wr = w_ref[j]
@@ -341,16 +351,20 @@ def closed_loop(
             th_dot = (theta - z_v[j]) * gain
             z_v[j] = theta - TD * th_dot
             i_star = cap[j] * th_dot + theta * inv_load[j] + KP_V * (theta - vol[j]) + KI_V * int_v[j]
-            u = 0.0 if cur[j] - i_star >= 0.0 else 1.0
+            u[j] = 0.0 if cur[j] - i_star >= 0.0 else 1.0
             int_v[j] += (theta - vol[j]) * dt
-            if j == 0:
-                u_r_out[k] = u
-            else:
-                u_l_out[k] = u
+            v_ref[j] = theta
+        u_r_out[k] = u[0]
+        u_l_out[k] = u[1]
 
-            # plant: exact ZOH of this wheel with w = E·u held over the tick
+        if k == n - 1:  # the last record: the signals at t_{n−1}
+            last = (px, py, pphi, rx, ry, rphi, om[0], om[1], vol[0], vol[1], cur[0], cur[1])
+            last_ctrl = (e1, e2, e3, w_ref[0], w_ref[1], v_ref[0], v_ref[1])
+
+        # plant: exact ZOH of each wheel with w = E·u held over the tick
+        for j in range(2):
             d = tables[tab[j]]
-            w = supply[j] * u
+            w = supply[j] * u[j]
             x0, x1, x2, x3 = cur[j], vol[j], ia[j], om[j]
             dth[j] = d[20] * x0 + d[21] * x1 + d[22] * x2 + d[23] * x3 + d[24] * w
             cur[j] = d[0] * x0 + d[1] * x1 + d[2] * x2 + d[3] * x3 + d[16] * w
@@ -368,7 +382,7 @@ def closed_loop(
         py += chord * math.sin(pphi + half)
         pphi += dphi
 
-    return last + (px, py, pphi)
+    return last + last_ctrl + (px, py, pphi)
 
 
 def _result(n: int, dt: float, out: tuple[float, ...], u_r: list[float], u_l: list[float], ntab: int) -> BaselineResult:
@@ -387,18 +401,32 @@ def _result(n: int, dt: float, out: tuple[float, ...], u_r: list[float], u_l: li
         v_l=out[9],
         i_r=out[10],
         i_l=out[11],
-        x_end=out[12],
-        y_end=out[13],
-        phi_end=out[14],
+        e1=out[12],
+        e2=out[13],
+        e3=out[14],
+        omega_r_ref=out[15],
+        omega_l_ref=out[16],
+        v_r_ref=out[17],
+        v_l_ref=out[18],
+        x_end=out[19],
+        y_end=out[20],
+        phi_end=out[21],
         u_r=u_r,
         u_l=u_l,
         discretisations=ntab,
     )
 
 
-def run_baseline(seconds: float, rate_hz: float, scenario: str | ScenarioLike = "nominal") -> BaselineResult:
+def run_baseline(
+    seconds: float,
+    rate_hz: float,
+    scenario: str | ScenarioLike = "nominal",
+    *,
+    initial_pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
+) -> BaselineResult:
     """The switched closed loop over ``seconds`` (rounded to whole ticks) at ``rate_hz``, on a
-    built-in scenario name or a ``ddwmr.Scenario``-like object (its trajectory and R/E events)."""
+    built-in scenario name or a ``ddwmr.Scenario``-like object (its trajectory and R/E events),
+    with the robot starting at rest at ``initial_pose`` (x, y, φ)."""
     if not (rate_hz > 0.0 and math.isfinite(rate_hz)):
         raise ValueError(f"rate_hz = {rate_hz}: must be positive and finite")
     dt = 1.0 / rate_hz
@@ -409,7 +437,8 @@ def run_baseline(seconds: float, rate_hz: float, scenario: str | ScenarioLike = 
     tables, ticks, ids, volts, init = schedule(events, rate_hz, dt)
     u_r = [0.0] * n
     u_l = [0.0] * n
-    out = closed_loop(n, dt, segs, tables, ticks, ids, volts, int(init[0][0]), int(init[0][1]), u_r, u_l)
+    pose0 = (float(initial_pose[0]), float(initial_pose[1]), float(initial_pose[2]))
+    out = closed_loop(n, dt, segs, tables, ticks, ids, volts, int(init[0][0]), int(init[0][1]), pose0, u_r, u_l)
     return _result(n, dt, out, u_r, u_l, len(tables))
 
 
@@ -427,7 +456,13 @@ def numba_available() -> bool:
     return True
 
 
-def run_numba(seconds: float, rate_hz: float, scenario: str | ScenarioLike = "nominal") -> BaselineResult:
+def run_numba(
+    seconds: float,
+    rate_hz: float,
+    scenario: str | ScenarioLike = "nominal",
+    *,
+    initial_pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
+) -> BaselineResult:
     """:func:`run_baseline` with :func:`closed_loop` compiled by ``numba.njit`` (compiled on the
     first call; raises ImportError without numba)."""
     global _NUMBA_LOOP
@@ -453,6 +488,7 @@ def run_numba(seconds: float, rate_hz: float, scenario: str | ScenarioLike = "no
         np.array(volts, dtype=np.float64).reshape(len(ticks), 2),
         int(init[0][0]),
         int(init[0][1]),
+        (float(initial_pose[0]), float(initial_pose[1]), float(initial_pose[2])),
         u_r,
         u_l,
     )

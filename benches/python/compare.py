@@ -34,13 +34,12 @@ def time_ddwmr(
     the record of the tick after it (whose pose is the state after the last plant step)."""
     times: list[float] = []
     trace: dict[str, np.ndarray] = {}
-    sim = ddwmr.Simulation("switched", scenario, rate_hz=rate_hz)
-    for _ in range(repeats):
-        sim = ddwmr.Simulation("switched", scenario, rate_hz=rate_hz)
+    sims = [ddwmr.Simulation("switched", scenario, rate_hz=rate_hz) for _ in range(max(repeats, 1))]
+    for sim in sims:
         t0 = time.perf_counter()
         trace = sim.run(seconds=seconds)
         times.append(time.perf_counter() - t0)
-    return times, trace, sim.step()
+    return times, trace, sims[-1].step()
 
 
 def check(
