@@ -288,7 +288,7 @@ class Plant(_ddwmr.Plant):
         """Arguments are taken by ``__new__``."""
 
 
-from . import laws, metrics  # noqa: E402  (they need the classes above)
+from . import laws, metrics, realtime  # noqa: E402  (they need the classes above)
 
 __all__ = [
     "AverageGains",
@@ -308,4 +308,5 @@ __all__ = [
     "__version__",
     "laws",
     "metrics",
+    "realtime",
 ]

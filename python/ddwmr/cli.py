@@ -1,4 +1,4 @@
-"""The `ddwmr` console script: `ddwmr reproduce` and `ddwmr run`.
+"""The `ddwmr` console script: `ddwmr reproduce`, `ddwmr run` and `ddwmr rt`.
 
 User errors (bad arguments, invalid scenario files, values the runtime rejects)
 end as one line ``ddwmr: error: ...`` on stderr and exit status 2, never a
@@ -37,6 +37,9 @@ CHUNK_STEPS = 50_000  # 1 s at 50 kHz: ~10 MB of full-rate trace in memory at a 
 ZOOM_AT_S = 4.0  # 1 s after the first Table 2/3 step, in the steady left turn
 ZOOM_S = 0.002
 METRICS_FROM_S = 2.0  # DESIGN §7: metrics over t >= 2 s
+RT_RATE_HZ = 10_000  # `ddwmr rt` defaults: 2 s at 10 kHz
+RT_SECONDS = 2.0
+RT_POLICIES = ("skip", "catch-up", "fault")  # == ddwmr.realtime.POLICIES (not imported: needs the build)
 SAVE_SUFFIXES = (".npz", ".csv")
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
 
@@ -149,6 +152,28 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--plot", type=_suffixed(PLOT_SUFFIXES), default=None, metavar="FIG",
                      help="write a Fig. 5/6-style figure (.png, .pdf or .svg)")
     run.set_defaults(func=cmd_run)
+
+    rt = sub.add_parser("rt", help="run the closed loop in real time and print a timing report",
+                        description="Run the paper's closed loop (controller and simulated plant) paced "
+                        "by the wall clock on absolute deadlines, and report wake-up latency, compute "
+                        "time, overruns and skipped ticks. Uses SCHED_FIFO and mlockall when the "
+                        "process may (one warning line when not); never needs root.")
+    rt.add_argument("--rate", type=_positive_int, default=RT_RATE_HZ, metavar="HZ",
+                    help=f"tick rate in Hz (default: {RT_RATE_HZ})")
+    rt.add_argument("--seconds", type=_positive_float, default=RT_SECONDS, metavar="S",
+                    help=f"wall-clock duration (default: {RT_SECONDS:g})")
+    rt.add_argument("--policy", choices=RT_POLICIES, default="skip",
+                    help="on a late wake-up: skip the missed ticks keeping the phase (default), "
+                         "catch-up (run them back to back, bounded), or fault (safe state, stop)")
+    rt.add_argument("--controller", choices=sf.CONTROLLERS, default="switched",
+                    help="controller (default: switched)")
+    rt.add_argument("--scenario", choices=sf.BUILTIN_SCENARIOS, default="nominal",
+                    help="built-in scenario (default: nominal)")
+    rt.add_argument("--plant", choices=sf.PLANTS, default="coupled", help="plant model (default: coupled)")
+    rt.add_argument("--no-privileges", action="store_true",
+                    help="do not ask for SCHED_FIFO, mlockall or a 1 ns timer slack")
+    rt.add_argument("--json", action="store_true", help="print the report as JSON (histograms included)")
+    rt.set_defaults(func=cmd_rt)
     return parser
 
 
@@ -400,6 +425,25 @@ def cmd_run(args: argparse.Namespace) -> int:
         _progress(f"wrote {args.out}")
     if args.plot:
         _plot({c: r.plot for c, r in results.items()}, built, args.plot)
+    return 0
+
+
+def cmd_rt(args: argparse.Namespace) -> int:
+    from ddwmr import realtime  # needs the compiled module; main() reports it missing
+
+    api = sf.load_api()
+    built = sf.builtin(args.scenario, plant=args.plant, rate_hz=args.rate, seconds=args.seconds,
+                       controllers=(args.controller,), api=api)
+    sim = sf.make_simulation(built, args.controller, api)
+    _progress(f"rt: {built.name} / {args.controller}: {args.seconds:g} s at {args.rate} Hz in real time, "
+              f"policy {args.policy} ...")
+    report = realtime.run(sim, args.rate, args.seconds, args.policy, privileges=not args.no_privileges)
+    if report["warning"]:
+        _progress(f"warning: {report['warning']}")
+    if args.json:
+        sys.stdout.write(realtime.dumps(report) + "\n")
+    else:
+        sys.stdout.write(realtime.format_report(report))
     return 0
 
 

@@ -36,7 +36,13 @@ pub use params::{
 };
 pub use plant::{Plant, PlantModel, PlantState};
 pub use pose::Pose;
+pub use runtime::executor::{Clock, Counters, Executor, ExecutorConfig, ManualClock, Task, TickInfo};
+pub use runtime::io::{Actuators, Command, Drive, Pair, PlantIo, Sensors};
+pub use runtime::overrun::OverrunPolicy;
 pub use runtime::rates::RateGroups;
+pub use runtime::task::{ControlTask, SafeCause};
+pub use runtime::timing::{Histogram, TickTimes};
+pub use runtime::watchdog::Watchdog;
 pub use scenario::{Converter, Event, Quantity, Scenario};
 pub use sim::{Record, SimConfig, Simulation};
 pub use trajectory::{Segment, Trajectory};

@@ -9,6 +9,8 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
+mod realtime;
+
 use ddwmr_core as core_;
 use ddwmr_core::control::{average, flatness, kinematic, switched};
 use ddwmr_core::{
@@ -1013,5 +1015,6 @@ fn _ddwmr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(law_sigma_delta, m)?)?;
     m.add_function(wrap_pyfunction!(law_bezier_psi, m)?)?;
     m.add_function(wrap_pyfunction!(law_trajectory_eval, m)?)?;
+    m.add_function(wrap_pyfunction!(realtime::realtime_run, m)?)?;
     Ok(())
 }

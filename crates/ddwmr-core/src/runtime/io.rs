@@ -9,6 +9,7 @@
 use crate::control::Measurement;
 use crate::error::{finite, Result};
 use crate::plant::Plant;
+use crate::pose::Trig;
 use crate::scenario::{Scenario, Schedule};
 use crate::sim::SimConfig;
 
@@ -17,6 +18,14 @@ pub trait Sensors {
     /// The measurement for this tick, or `None` if no fresh one arrived (a dropped sample, a
     /// bus timeout…). Values need not be valid: the watchdog checks them.
     fn read(&mut self) -> Option<Measurement>;
+
+    /// sin and cos of the heading φ of the measurement `read` last returned, for drivers that
+    /// carry them along with the pose (the simulated plant does, exactly). `None` (the default)
+    /// makes the controller compute them from `pose.phi`.
+    #[inline]
+    fn heading_trig(&self) -> Option<Trig> {
+        None
+    }
 }
 
 /// What the controller asks the power stage to do over the coming tick. Index 0 = right,
@@ -63,6 +72,10 @@ impl<S: Sensors, A> Sensors for Pair<S, A> {
     fn read(&mut self) -> Option<Measurement> {
         self.sensors.read()
     }
+    #[inline]
+    fn heading_trig(&self) -> Option<Trig> {
+        self.sensors.heading_trig()
+    }
 }
 
 impl<S, A: Actuators> Actuators for Pair<S, A> {
@@ -98,7 +111,9 @@ pub struct PlantIo {
 
 impl PlantIo {
     /// The plant of `cfg` (true parameters, physics, initial pose) at `cfg.controller.rate_hz`,
-    /// perturbed by `scenario`'s events. Validated like [`Simulation::new`](crate::Simulation::new).
+    /// perturbed by `scenario`'s events. The pose and the parameters are validated as by
+    /// [`Simulation::new`](crate::Simulation::new); the trajectory is the controller's business
+    /// ([`ControlTask::new`](super::task::ControlTask::new) checks it).
     pub fn new(cfg: &SimConfig, scenario: &Scenario) -> Result<Self> {
         let p = cfg.initial_pose;
         for (name, v) in [("initial_pose.x", p.x), ("initial_pose.y", p.y), ("initial_pose.phi", p.phi)] {
@@ -144,6 +159,10 @@ impl Sensors for PlantIo {
     #[inline]
     fn read(&mut self) -> Option<Measurement> {
         Some(Measurement::from(&self.plant.state()))
+    }
+    #[inline]
+    fn heading_trig(&self) -> Option<Trig> {
+        Some(self.plant.heading_trig())
     }
 }
 

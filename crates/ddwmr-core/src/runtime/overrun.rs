@@ -131,21 +131,22 @@ mod tests {
 
     #[test]
     fn wake_decisions() {
-        use Action::*;
-        use OverrunPolicy::*;
+        use OverrunPolicy::{CatchUp, Skip};
+        let run = |skip| Action::Run { skip };
         // On time (latency below one period): every policy runs the slot.
-        for p in [Skip, CatchUp, Fault] {
-            assert_eq!(on_wake(p, 4, 1000, 1099, P), WakeDecision { missed: 0, action: Run { skip: 0 } });
+        for p in [Skip, CatchUp, OverrunPolicy::Fault] {
+            assert_eq!(on_wake(p, 4, 1000, 1099, P), WakeDecision { missed: 0, action: run(0) });
             assert_eq!(on_wake(p, 4, 1000, 900, P).missed, 0); // woke early: not late
         }
         // 2.5 periods late: slots k, k+1 gone.
-        assert_eq!(on_wake(Skip, 4, 1000, 1250, P), WakeDecision { missed: 2, action: Run { skip: 2 } });
-        assert_eq!(on_wake(CatchUp, 4, 1000, 1250, P), WakeDecision { missed: 2, action: Run { skip: 0 } });
-        assert_eq!(on_wake(Fault, 4, 1000, 1250, P), WakeDecision { missed: 2, action: Fault });
+        assert_eq!(on_wake(Skip, 4, 1000, 1250, P), WakeDecision { missed: 2, action: run(2) });
+        assert_eq!(on_wake(CatchUp, 4, 1000, 1250, P), WakeDecision { missed: 2, action: run(0) });
+        let fault = on_wake(OverrunPolicy::Fault, 4, 1000, 1250, P);
+        assert_eq!(fault, WakeDecision { missed: 2, action: Action::Fault });
         // Backlog of 7 with a cap of 4: drop the 3 oldest, catch up on 4.
-        assert_eq!(on_wake(CatchUp, 4, 1000, 1700, P).action, Run { skip: 3 });
+        assert_eq!(on_wake(CatchUp, 4, 1000, 1700, P).action, run(3));
         // A cap of 0 behaves like Skip.
-        assert_eq!(on_wake(CatchUp, 0, 1000, 1700, P).action, Run { skip: 7 });
+        assert_eq!(on_wake(CatchUp, 0, 1000, 1700, P).action, run(7));
         // Exactly one period late is a late wake (the slot's window has closed).
         assert_eq!(on_wake(Skip, 4, 1000, 1100, P).missed, 1);
     }

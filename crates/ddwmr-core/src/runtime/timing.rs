@@ -165,7 +165,13 @@ impl<const N: usize> Histogram<N> {
             return None;
         }
         let r = ceil(p / 100.0 * self.count as f64);
-        let rank = if r < 1.0 { 1 } else if r >= self.count as f64 { self.count } else { r as u64 };
+        let rank = if r < 1.0 {
+            1
+        } else if r >= self.count as f64 {
+            self.count
+        } else {
+            r as u64
+        };
         let clamp = |x: u64| x.clamp(self.min_ns, self.max_ns);
         let mut seen = self.underflow;
         if rank <= seen {
@@ -194,7 +200,7 @@ impl<const N: usize> Histogram<N> {
 /// The two per-tick timings a loop driver keeps, each in its own histogram of `N` bins.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TickTimes<const N: usize> {
-    /// Wake-up latency: time the tick started minus its scheduled release time, ns.
+    /// Wake-up latency: time the loop woke minus the release it slept towards, ns.
     pub latency: Histogram<N>,
     /// Compute time: from wake-up to the end of the tick's work, ns.
     pub compute: Histogram<N>,
@@ -205,6 +211,12 @@ impl<const N: usize> TickTimes<N> {
     pub fn new(lo_ns: u64, bin_width_ns: u64) -> Result<Self> {
         let h = Histogram::new(lo_ns, bin_width_ns)?;
         Ok(Self { latency: h, compute: h })
+    }
+
+    /// Bins starting at 0 of `latency_bin_ns` for the latency and `compute_bin_ns` for the
+    /// compute time (compute times are usually much shorter than wake-up latencies).
+    pub fn with_widths(latency_bin_ns: u64, compute_bin_ns: u64) -> Result<Self> {
+        Ok(Self { latency: Histogram::new(0, latency_bin_ns)?, compute: Histogram::new(0, compute_bin_ns)? })
     }
 
     /// Forgets every sample.

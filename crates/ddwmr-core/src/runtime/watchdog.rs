@@ -53,7 +53,15 @@ impl Watchdog {
         if timeout_ns == 0 {
             return Err(ConfigError::new("watchdog.timeout_ns", 0.0, Reason::NotPositive));
         }
-        Ok(Self { timeout_ns, last_ok_ns: 0, armed: false, tripped_at_ns: None, trips: 0, missing: 0, invalid: 0 })
+        Ok(Self {
+            timeout_ns,
+            last_ok_ns: 0,
+            armed: false,
+            tripped_at_ns: None,
+            trips: 0,
+            missing: 0,
+            invalid: 0,
+        })
     }
 
     /// A watchdog with a timeout of `timeout_s` seconds (finite, > 0; rounded to whole ns).

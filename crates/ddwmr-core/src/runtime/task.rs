@@ -1,0 +1,227 @@
+//! The closed loop written against the I/O seam: read sensors → watchdog → controller →
+//! actuators, one tick per [`ControlTask::step`] (or per [`Task::run`] under an
+//! [`Executor`](super::executor::Executor)).
+//!
+//! With [`PlantIo`](super::io::PlantIo) behind the seam it reproduces
+//! [`Simulation::step`](crate::Simulation::step) bit for bit (same controller, same plant,
+//! same reference robot, same order within the tick); with user drivers the control code is
+//! unchanged.
+//!
+//! The task's time base is its own tick count: t = (ticks stepped)·dt drives the reference
+//! robot, so a slot dropped by the overrun policy delays the reference by one tick (the
+//! simulated plant pauses with it; on hardware the reference lags the wall clock by the
+//! dropped slots). The watchdog uses the time passed to `step` (the executor passes each
+//! slot's release time), so it sees wall time, dropped slots included.
+
+use super::executor::{Task, TickInfo};
+use super::io::{Actuators, Command, Sensors};
+use super::watchdog::{Verdict, Watchdog};
+use crate::control::{Controller, ControllerConfig, ControllerKind, Measurement, Signals};
+use crate::error::{positive, ConfigError, Reason, Result};
+use crate::pose::{Pose, Trig};
+use crate::trajectory::{ReferenceRobot, Trajectory};
+
+/// Why the task is in the safe state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SafeCause {
+    /// Measurements stayed missing or invalid longer than the watchdog's timeout.
+    Watchdog,
+    /// The controller latched its fault (a non-finite measurement or command).
+    Controller,
+    /// The loop driver stopped on a deadline miss (Fault overrun policy), or
+    /// [`ControlTask::enter_safe_state`] was called.
+    External,
+}
+
+/// What one tick did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// The controller ran on a fresh measurement and its command was written.
+    Ran,
+    /// No valid measurement, within the watchdog's timeout: the previous command was written
+    /// again and the controller did not run.
+    Held,
+    /// The safe state was written.
+    Safe,
+}
+
+/// Everything about the last tick, fixed size.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TickRecord {
+    /// The task's tick index k (ticks stepped before this one).
+    pub tick: u64,
+    /// t_k = k·dt, s.
+    pub t: f64,
+    /// The last valid measurement (this tick's if it was valid).
+    pub measurement: Measurement,
+    /// Reference pose at t_k.
+    pub pose_ref: Pose,
+    /// The controller's signals (held from the last tick it ran).
+    pub signals: Signals,
+    /// The command written.
+    pub command: Command,
+}
+
+/// The hierarchical controller, the reference robot and a watchdog, talking to `IO`.
+/// Allocation-free, panic-free, constant work per tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlTask<IO> {
+    ctrl: Controller,
+    trajectory: Trajectory,
+    reference: ReferenceRobot,
+    dt: f64,
+    tick: u64,
+    watchdog: Watchdog,
+    io: IO,
+    last: TickRecord,
+    held: u64,
+    safe: Option<SafeCause>,
+}
+
+impl<IO: Sensors + Actuators> ControlTask<IO> {
+    /// Designs the controller from `cfg` (at `cfg.rate_hz`) to track `trajectory` (every
+    /// segment at least one tick long), guarded by `watchdog`, over `io`.
+    pub fn new(cfg: &ControllerConfig, trajectory: &Trajectory, watchdog: Watchdog, io: IO) -> Result<Self> {
+        let ctrl = Controller::new(cfg)?;
+        let dt = 1.0 / positive("rate_hz", cfg.rate_hz)?;
+        let shortest = trajectory.shortest_segment();
+        if shortest < dt {
+            return Err(ConfigError::new("trajectory.segment.duration", shortest, Reason::ShorterThanTick));
+        }
+        Ok(Self {
+            ctrl,
+            trajectory: *trajectory,
+            reference: ReferenceRobot::new(trajectory),
+            dt,
+            tick: 0,
+            watchdog,
+            io,
+            last: TickRecord::default(),
+            held: 0,
+            safe: None,
+        })
+    }
+
+    /// One tick at time `now_ns` (for the watchdog): read, judge, control, write.
+    #[inline]
+    pub fn step(&mut self, now_ns: u64) -> Outcome {
+        let m = self.io.read();
+        let verdict = self.watchdog.check(now_ns, m.as_ref());
+        let pose_ref = self.reference.pose;
+        let refs = self.reference.now;
+        let (cmd, outcome) = match (self.safe, verdict, m) {
+            (None, Verdict::Fresh, Some(m)) => {
+                let trig = self.io.heading_trig().unwrap_or_else(|| Trig::of(m.pose.phi));
+                let sig = self.ctrl.update_with_trig(&m, trig, &pose_ref, self.reference.trig, &refs);
+                self.last.measurement = m;
+                self.last.signals = sig;
+                if sig.fault {
+                    self.safe = Some(SafeCause::Controller);
+                    (Command::SAFE, Outcome::Safe)
+                } else {
+                    let duty = match self.ctrl.kind() {
+                        ControllerKind::Average => sig.low,
+                        ControllerKind::Switched => sig.u,
+                    };
+                    (Command { u: sig.u, duty }, Outcome::Ran)
+                }
+            }
+            (None, Verdict::Hold, _) | (None, Verdict::Fresh, None) => {
+                self.held = self.held.saturating_add(1);
+                (self.last.command, Outcome::Held)
+            }
+            (None, Verdict::Safe, _) => {
+                self.safe = Some(SafeCause::Watchdog);
+                (Command::SAFE, Outcome::Safe)
+            }
+            (Some(_), _, _) => (Command::SAFE, Outcome::Safe),
+        };
+        self.io.write(&cmd);
+        self.last.tick = self.tick;
+        self.last.t = self.tick as f64 * self.dt;
+        self.last.pose_ref = pose_ref;
+        self.last.command = cmd;
+        self.tick = self.tick.wrapping_add(1);
+        self.reference.advance(&self.trajectory, self.tick as f64 * self.dt, self.dt);
+        outcome
+    }
+
+    /// Latches the safe state and writes it now (the executor calls this on a Fault). This is one
+    /// more write to the actuators: over [`PlantIo`](super::io::PlantIo) the simulated plant
+    /// advances one tick holding it.
+    pub fn enter_safe_state(&mut self) {
+        if self.safe.is_none() {
+            self.safe = Some(SafeCause::External);
+        }
+        self.last.command = Command::SAFE;
+        self.io.write(&Command::SAFE);
+    }
+}
+
+impl<IO> ControlTask<IO> {
+    /// Why the safe state is latched (`None` while running normally).
+    pub fn safe_cause(&self) -> Option<SafeCause> {
+        self.safe
+    }
+
+    /// The last tick.
+    pub fn last(&self) -> &TickRecord {
+        &self.last
+    }
+
+    /// Ticks stepped.
+    pub fn tick(&self) -> u64 {
+        self.tick
+    }
+
+    /// Time of the next tick, s.
+    pub fn time(&self) -> f64 {
+        self.tick as f64 * self.dt
+    }
+
+    /// Base step dt, s.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Ticks on which the previous command was held (no valid measurement, within the timeout).
+    pub fn held(&self) -> u64 {
+        self.held
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &Controller {
+        &self.ctrl
+    }
+
+    /// The watchdog.
+    pub fn watchdog(&self) -> &Watchdog {
+        &self.watchdog
+    }
+
+    /// The reference robot (at the next tick).
+    pub fn reference(&self) -> &ReferenceRobot {
+        &self.reference
+    }
+
+    /// The I/O behind the seam.
+    pub fn io(&self) -> &IO {
+        &self.io
+    }
+
+    /// The I/O behind the seam, mutably (e.g. to inject faults in a test driver).
+    pub fn io_mut(&mut self) -> &mut IO {
+        &mut self.io
+    }
+}
+
+impl<IO: Sensors + Actuators> Task for ControlTask<IO> {
+    #[inline]
+    fn run(&mut self, tick: &TickInfo) {
+        self.step(tick.release_ns);
+    }
+
+    fn safe_state(&mut self) {
+        self.enter_safe_state();
+    }
+}

@@ -1,0 +1,598 @@
+//! The real-time runtime with a fake clock: rate-group firing through the executor, each
+//! overrun policy with an injected slow tick or stalled wake-up, the watchdog (measurements
+//! stopping or going invalid), histogram/percentile arithmetic against hand-computed values,
+//! and the I/O-seam closed loop against `Simulation`. No test reads a real clock.
+
+use ddwmr_core::control::Measurement;
+use ddwmr_core::runtime::executor::{Poll, Status};
+use ddwmr_core::runtime::rates::{RateCounters, RateGroups};
+use ddwmr_core::runtime::task::Outcome;
+use ddwmr_core::runtime::watchdog::{is_valid, Verdict};
+use ddwmr_core::{
+    Actuators, Command, ControlTask, ControllerKind, Counters, Drive, Executor, ExecutorConfig, Histogram,
+    ManualClock, OverrunPolicy, PlantIo, Reason, SafeCause, Scenario, Sensors, SimConfig, Simulation, Task,
+    TickInfo, TickTimes, Watchdog,
+};
+
+// ---- histogram ---------------------------------------------------------------------------
+
+#[test]
+fn histogram_hand_computed() {
+    // Bins [100,110) [110,120) [120,130) [130,140) [140,150); under < 100; over >= 150.
+    let mut h = Histogram::<5>::new(100, 10).unwrap();
+    assert_eq!((h.count(), h.min_ns(), h.max_ns(), h.mean_ns(), h.p50_ns()), (0, None, None, None, None));
+    for x in [95, 100, 105, 112, 119, 120, 135, 149, 150, 1000] {
+        h.record(x);
+    }
+    assert_eq!(h.bins(), &[2, 2, 1, 1, 1]);
+    assert_eq!((h.underflow(), h.overflow(), h.count()), (1, 2, 10));
+    assert_eq!((h.min_ns(), h.max_ns()), (Some(95), Some(1000)));
+    assert_eq!(h.sum_ns(), 2085);
+    assert_eq!(h.mean_ns(), Some(208.5));
+    assert_eq!((h.edge_ns(0), h.edge_ns(5), h.hi_ns(), h.bin_width_ns()), (100, 150, 150, 10));
+    // Nearest rank r = ceil(p/100 * 10); cumulative counts: under 1 | 3 | 5 | 6 | 7 | 8 | over 10.
+    assert_eq!(h.percentile_ns(0.0), Some(100)); // r = 1 (clamped up): underflow -> lo
+    assert_eq!(h.percentile_ns(10.0), Some(100)); // r = 1
+    assert_eq!(h.percentile_ns(20.0), Some(110)); // r = 2: bin 0's upper edge
+    assert_eq!(h.p50_ns(), Some(120)); // r = 5: bin 1 (true 5th smallest 119)
+    assert_eq!(h.percentile_ns(70.0), Some(140)); // r = 7: bin 3 (true 135)
+    assert_eq!(h.percentile_ns(80.0), Some(150)); // r = 8: bin 4 (true 149)
+    assert_eq!(h.percentile_ns(80.1), Some(1000)); // r = 9: overflow -> exact max
+    assert_eq!(h.p99_ns(), Some(1000)); // r = 10
+    assert_eq!(h.percentile_ns(100.0), Some(1000));
+    assert_eq!(h.percentile_ns(100.5), None);
+    assert_eq!(h.percentile_ns(-1.0), None);
+    assert_eq!(h.percentile_ns(f64::NAN), None);
+    h.clear();
+    assert_eq!((h.count(), h.bins(), h.overflow(), h.max_ns()), (0, &[0; 5], 0, None));
+}
+
+#[test]
+fn percentiles_are_clamped_to_the_samples() {
+    // One sample in the middle of a bin: every percentile is that sample, not the bin edge.
+    let mut h = Histogram::<4>::new(0, 1000).unwrap();
+    h.record(1_234);
+    for p in [0.0, 50.0, 99.0, 100.0] {
+        assert_eq!(h.percentile_ns(p), Some(1_234));
+    }
+    // Below the range only: the estimate "lo" is clamped down to the max.
+    let mut h = Histogram::<4>::new(10_000, 1000).unwrap();
+    h.record(3);
+    h.record(7);
+    assert_eq!((h.p50_ns(), h.p99_ns(), h.underflow()), (Some(7), Some(7), 2));
+}
+
+#[test]
+fn p99_of_a_latency_like_distribution() {
+    // 1 µs bins over [0, 1 ms): 198 samples at 5.5 µs and 2 outliers at 42 µs.
+    let mut h = Histogram::<1000>::new(0, 1000).unwrap();
+    for _ in 0..198 {
+        h.record(5_500);
+    }
+    h.record(42_000);
+    h.record(42_000);
+    assert_eq!(h.p50_ns(), Some(6_000)); // r = 100, bin [5000, 6000)
+    assert_eq!(h.p99_ns(), Some(6_000)); // r = 198: still the bulk
+    assert_eq!(h.percentile_ns(99.5), Some(42_000)); // r = 199: bin [42000, 43000) clamped to max
+    assert_eq!(h.mean_ns(), Some((198.0 * 5_500.0 + 84_000.0) / 200.0));
+}
+
+// ---- executor: a fake clock and small tasks -----------------------------------------------
+
+const P: u64 = 1_000; // period, ns
+const SLOTS: u64 = 10;
+
+/// A task that costs `cost` ns of fake time per tick (`slow_cost` at `slow_slot`) and logs the
+/// slots it ran and the lateness it was told about.
+struct Costly<'c> {
+    clock: &'c ManualClock,
+    cost: u64,
+    slow_slot: u64,
+    slow_cost: u64,
+    ran: Vec<u64>,
+    behind: Vec<u64>,
+    safe_calls: u32,
+    stall_after: Option<(u64, u64)>, // (slot, extra wake latency for the next sleep)
+}
+
+impl<'c> Costly<'c> {
+    fn new(clock: &'c ManualClock, slow_slot: u64, slow_cost: u64) -> Self {
+        Self {
+            clock,
+            cost: 100,
+            slow_slot,
+            slow_cost,
+            ran: vec![],
+            behind: vec![],
+            safe_calls: 0,
+            stall_after: None,
+        }
+    }
+}
+
+impl Task for Costly<'_> {
+    fn run(&mut self, t: &TickInfo) {
+        self.ran.push(t.slot);
+        self.behind.push(t.behind);
+        self.clock.set_wake_latency(0);
+        if let Some((slot, extra)) = self.stall_after {
+            if t.slot == slot {
+                self.clock.set_wake_latency(extra);
+            }
+        }
+        self.clock.advance(if t.slot == self.slow_slot { self.slow_cost } else { self.cost });
+    }
+    fn safe_state(&mut self) {
+        self.safe_calls += 1;
+    }
+}
+
+fn executor(policy: OverrunPolicy, cap: u64) -> Executor<64> {
+    let mut cfg = ExecutorConfig::new(P, policy).unwrap();
+    cfg.catch_up_max = cap;
+    Executor::new(cfg, TickTimes::new(0, 100).unwrap()).unwrap()
+}
+
+fn assert_consistent(c: &Counters) {
+    assert_eq!(c.run + c.skipped, c.scheduled, "{c:?}");
+}
+
+/// Slot 3 costs 2.5 periods; everything else 0.1 period. Start at t = 0, so slot k is released
+/// at (k + 1)·P and slot 3 ends at 6500, after its deadline 5000 and past slot 4's.
+const SLOW: (u64, u64) = (3, 2_500);
+
+#[test]
+fn skip_drops_missed_slots_and_keeps_phase() {
+    let clock = ManualClock::new(0);
+    let mut task = Costly::new(&clock, SLOW.0, SLOW.1);
+    let mut ex = executor(OverrunPolicy::Skip, 16);
+    assert_eq!(ex.run(&mut &clock, &mut task, SLOTS), Status::Completed);
+    let c = *ex.counters();
+    assert_consistent(&c);
+    assert_eq!(task.ran, [0, 1, 2, 3, 5, 6, 7, 8, 9]); // slot 4's window [5000, 6000) passed
+    assert_eq!(
+        c,
+        Counters {
+            scheduled: 10,
+            run: 9,
+            skipped: 1,
+            late_wakes: 1,
+            overruns: 1,
+            caught_up: 0,
+            max_backlog: 1,
+            faults: 0
+        }
+    );
+    // The loop slept towards slot 4 (released 5000) and woke at 6500: latency 1500, although
+    // slot 5 (released 6000), which then ran, started only 500 late. The phase is kept.
+    let t = ex.times();
+    assert_eq!((t.latency.count(), t.latency.max_ns(), t.latency.bins()[15]), (9, Some(1_500), 1));
+    assert_eq!((t.compute.max_ns(), t.compute.min_ns()), (Some(2_500), Some(100)));
+    assert_eq!(t.latency.sum_ns(), 1_500);
+    // The run ends at the close of slot 9's window: 10 whole periods after slot 0's release.
+    assert_eq!((ex.start_ns(), ex.end_ns(), ex.elapsed_ns()), (Some(1_000), Some(11_000), Some(10_000)));
+    assert_eq!(ex.achieved_rate_hz(), Some(9.0 * 1e9 / 10_000.0));
+    assert_eq!(task.safe_calls, 0);
+}
+
+#[test]
+fn catch_up_runs_missed_slots_back_to_back() {
+    let clock = ManualClock::new(0);
+    let mut task = Costly::new(&clock, SLOW.0, SLOW.1);
+    let mut ex = executor(OverrunPolicy::CatchUp, 16);
+    assert_eq!(ex.run(&mut &clock, &mut task, SLOTS), Status::Completed);
+    let c = *ex.counters();
+    assert_consistent(&c);
+    assert_eq!(task.ran, (0..10).collect::<Vec<_>>());
+    // Slot 4 (released 5000) runs at 6500, one period behind, and ends at 6600 > 6000.
+    assert_eq!(task.behind, [0, 0, 0, 0, 1, 0, 0, 0, 0, 0]);
+    assert_eq!((c.run, c.skipped, c.late_wakes, c.overruns, c.caught_up, c.max_backlog), (10, 0, 1, 2, 1, 1));
+    assert_eq!(ex.times().latency.max_ns(), Some(1_500));
+    assert_eq!(ex.times().latency.sum_ns(), 1_500 + 600); // slot 4 then slot 5 (6000 -> 6600)
+}
+
+#[test]
+fn catch_up_backlog_is_capped() {
+    // Slot 3 costs 5.5 periods: it ends at 9500, so slot 4 wakes 4 periods late. With a cap
+    // of 2 the two oldest overdue slots (4, 5) are dropped; 6 and 7 run back to back.
+    let clock = ManualClock::new(0);
+    let mut task = Costly::new(&clock, 3, 5_500);
+    let mut ex = executor(OverrunPolicy::CatchUp, 2);
+    ex.run(&mut &clock, &mut task, SLOTS);
+    let c = *ex.counters();
+    assert_consistent(&c);
+    assert_eq!(task.ran, [0, 1, 2, 3, 6, 7, 8, 9]);
+    assert_eq!(task.behind, [0, 0, 0, 0, 2, 1, 0, 0]);
+    assert_eq!((c.run, c.skipped, c.late_wakes, c.overruns, c.caught_up, c.max_backlog), (8, 2, 2, 3, 2, 4));
+    // Woken at 9500 for slot 4 (5000): 4500; then slot 7 (8000) at 9600, slot 8 (9000) at 9700.
+    assert_eq!(ex.times().latency.max_ns(), Some(4_500));
+    assert_eq!(ex.times().latency.sum_ns(), 4_500 + 1_600 + 700);
+}
+
+#[test]
+fn fault_on_overrun_enters_safe_state_and_stops() {
+    let clock = ManualClock::new(0);
+    let mut task = Costly::new(&clock, SLOW.0, SLOW.1);
+    let mut ex = executor(OverrunPolicy::Fault, 16);
+    assert_eq!(ex.run(&mut &clock, &mut task, SLOTS), Status::Faulted { slot: 3 });
+    let c = *ex.counters();
+    assert_consistent(&c);
+    assert_eq!(task.ran, [0, 1, 2, 3]);
+    assert_eq!((c.scheduled, c.run, c.skipped, c.overruns, c.faults), (4, 4, 0, 1, 1));
+    assert_eq!(task.safe_calls, 1);
+    // Stopped at the end of slot 3 (6500), not at the planned end.
+    assert_eq!(ex.elapsed_ns(), Some(5_500));
+    // A stopped executor stays stopped.
+    assert_eq!(ex.poll(&mut &clock, &mut task, SLOTS), Poll::Faulted);
+    assert_eq!(task.safe_calls, 1);
+}
+
+#[test]
+fn a_stalled_wake_up_under_each_policy() {
+    // After slot 2 runs, the next sleep wakes 1.2 periods late: slot 3 (released 4000) wakes
+    // at 5200, past its deadline, with no slow tick involved.
+    let run = |policy| {
+        let clock = ManualClock::new(0);
+        let mut task = Costly::new(&clock, u64::MAX, 0);
+        task.stall_after = Some((2, 1_200));
+        let mut ex = executor(policy, 16);
+        let status = ex.run(&mut &clock, &mut task, SLOTS);
+        assert_consistent(ex.counters());
+        (status, task.ran, *ex.counters(), task.safe_calls)
+    };
+    let (s, ran, c, _) = run(OverrunPolicy::Skip);
+    assert_eq!(
+        (s, ran, c.skipped, c.late_wakes, c.overruns),
+        (Status::Completed, vec![0, 1, 2, 4, 5, 6, 7, 8, 9], 1, 1, 0)
+    );
+    let (s, ran, c, _) = run(OverrunPolicy::CatchUp);
+    // Slot 3 runs at 5200, ends 5300 > 5000: an overrun; slot 4 (5000) then runs 300 late.
+    assert_eq!(
+        (s, ran.len(), c.skipped, c.late_wakes, c.overruns, c.caught_up),
+        (Status::Completed, 10, 0, 1, 1, 1)
+    );
+    let (s, ran, c, safe) = run(OverrunPolicy::Fault);
+    // Slot 3 is missed (skipped) and the loop stops in the safe state.
+    assert_eq!(
+        (s, ran, c.scheduled, c.skipped, c.faults, safe),
+        (Status::Faulted { slot: 3 }, vec![0, 1, 2], 4, 1, 1, 1)
+    );
+}
+
+#[test]
+fn skipping_never_schedules_past_the_requested_slots() {
+    // A stall at the last slots: the skipped count stops at the requested total.
+    let clock = ManualClock::new(0);
+    let mut task = Costly::new(&clock, 8, 50_000);
+    let mut ex = executor(OverrunPolicy::Skip, 16);
+    ex.run(&mut &clock, &mut task, SLOTS);
+    let c = *ex.counters();
+    assert_consistent(&c);
+    assert_eq!((c.scheduled, c.run, c.skipped), (10, 9, 1));
+    assert_eq!(ex.poll(&mut &clock, &mut task, SLOTS), Poll::Done);
+}
+
+#[test]
+fn config_is_validated() {
+    assert_eq!(ExecutorConfig::new(0, OverrunPolicy::Skip).unwrap_err().reason, Reason::NotPositive);
+    assert_eq!(ExecutorConfig::from_rate_hz(10_000.0, OverrunPolicy::Skip).unwrap().period_ns, 100_000);
+    assert_eq!(ExecutorConfig::from_rate_hz(20_000.0, OverrunPolicy::Skip).unwrap().period_ns, 50_000);
+    assert_eq!(ExecutorConfig::from_rate_hz(30_000.0, OverrunPolicy::Skip).unwrap().period_ns, 33_333);
+    assert_eq!(ExecutorConfig::from_rate_hz(0.0, OverrunPolicy::Skip).unwrap_err().param, "rate_hz");
+    assert_eq!(
+        ExecutorConfig::from_rate_hz(3e9, OverrunPolicy::Skip).unwrap_err().reason,
+        Reason::OutOfRange
+    );
+    assert_eq!(
+        ExecutorConfig::from_rate_hz(f64::NAN, OverrunPolicy::Skip).unwrap_err().reason,
+        Reason::NotFinite
+    );
+}
+
+// ---- rate groups through the executor -----------------------------------------------------
+
+struct Groups {
+    groups: RateGroups,
+    counters: RateCounters,
+    fired: Vec<[bool; 3]>,
+    releases: Vec<u64>,
+}
+
+impl Task for Groups {
+    fn run(&mut self, t: &TickInfo) {
+        self.fired.push(self.counters.tick(&self.groups));
+        self.releases.push(t.release_ns);
+    }
+    fn safe_state(&mut self) {}
+}
+
+#[test]
+fn rate_groups_fire_on_their_divisors_and_phases() {
+    let groups = RateGroups::new([1, 3, 4], [0, 2, 1]).unwrap();
+    let mut task = Groups { groups, counters: RateCounters::new(&groups), fired: vec![], releases: vec![] };
+    let clock = ManualClock::new(5_000);
+    clock.set_wake_latency(7);
+    let mut ex = executor(OverrunPolicy::Skip, 16);
+    ex.run(&mut &clock, &mut task, 12);
+    let col = |l: usize| task.fired.iter().map(|f| f[l]).collect::<Vec<_>>();
+    let (t, f) = (true, false);
+    assert_eq!(col(0), [t; 12]);
+    assert_eq!(col(1), [f, f, t, f, f, t, f, f, t, f, f, t]);
+    assert_eq!(col(2), [f, t, f, f, f, t, f, f, f, t, f, f]);
+    // Releases on the absolute grid t0 + k·P (t0 = start + P), whatever the wake latency.
+    assert_eq!(task.releases, (0..12).map(|k| 6_000 + k * P).collect::<Vec<_>>());
+    assert_eq!((ex.times().latency.min_ns(), ex.times().latency.max_ns()), (Some(7), Some(7)));
+}
+
+#[test]
+fn controller_levels_hold_between_their_ticks() {
+    // High level every 4 base ticks, medium every 2 with phase 1, low every tick, at 10 kHz.
+    let mut cfg = SimConfig::paper(ControllerKind::Switched, 10_000.0);
+    cfg.controller.rates = RateGroups::new([4, 2, 1], [0, 1, 0]).unwrap();
+    let scenario = Scenario::nominal();
+    let io = PlantIo::new(&cfg, &scenario).unwrap();
+    let mut task =
+        ControlTask::new(&cfg.controller, &scenario.trajectory, Watchdog::new(1_000_000).unwrap(), io)
+            .unwrap();
+    let clock = ManualClock::new(0);
+    let period = 100_000;
+    let mut ex: Executor<16> = Executor::new(
+        ExecutorConfig::new(period, OverrunPolicy::Skip).unwrap(),
+        TickTimes::new(0, 1000).unwrap(),
+    )
+    .unwrap();
+    let mut seen = vec![];
+    for _ in 0..400 {
+        assert!(matches!(ex.poll(&mut &clock, &mut task, 400), Poll::Ran { .. }));
+        let s = task.last().signals;
+        seen.push((s.omega_ref, s.theta));
+    }
+    for k in 1..seen.len() {
+        let high = k % 4 == 0;
+        let medium = k % 2 == 1;
+        assert_eq!(seen[k].0 == seen[k - 1].0, !high, "omega_ref at tick {k}");
+        if !medium {
+            assert_eq!(seen[k].1, seen[k - 1].1, "theta held at tick {k}");
+        }
+    }
+    assert!((1..seen.len()).filter(|k| k % 2 == 1).any(|k| seen[k].1 != seen[k - 1].1));
+}
+
+// ---- the I/O seam ---------------------------------------------------------------------------
+
+#[test]
+fn control_task_over_plant_io_is_the_simulation() {
+    for name in ["nominal", "load-steps"] {
+        for kind in [ControllerKind::Switched, ControllerKind::Average] {
+            let scenario = Scenario::builtin(name).unwrap();
+            let cfg = SimConfig::paper(kind, 10_000.0);
+            let mut sim = Simulation::new(cfg, &scenario).unwrap();
+            let io = PlantIo::new(&cfg, &scenario).unwrap();
+            let wd = Watchdog::new(1_000_000).unwrap();
+            let mut task = ControlTask::new(&cfg.controller, &scenario.trajectory, wd, io).unwrap();
+            for k in 0..40_000u64 {
+                let r = sim.step();
+                assert_eq!(task.step(k * 100_000), Outcome::Ran);
+                let l = task.last();
+                let m = &l.measurement;
+                assert_eq!((l.tick, l.t), (r.tick, r.t));
+                assert_eq!(
+                    (m.pose, m.omega, m.v, m.i),
+                    (r.pose, r.omega, r.v, r.i),
+                    "{name}/{kind:?} tick {k}"
+                );
+                assert_eq!((l.pose_ref, l.signals.e, l.signals.theta), (r.pose_ref, r.e, r.v_ref));
+                assert_eq!(l.command.u, r.u);
+            }
+            assert_eq!(task.io().plant().state(), sim.plant().state());
+            assert_eq!(task.io().plant().scales(), sim.plant().scales());
+        }
+    }
+}
+
+#[test]
+fn duty_drive_and_commands() {
+    let scenario = Scenario::nominal();
+    let cfg = SimConfig::paper(ControllerKind::Average, 10_000.0);
+    let io = PlantIo::new(&cfg, &scenario).unwrap().with_drive(Drive::Duty);
+    assert_eq!(io.drive(), Drive::Duty);
+    let mut task =
+        ControlTask::new(&cfg.controller, &scenario.trajectory, Watchdog::new(1).unwrap(), io).unwrap();
+    for k in 0..20_000 {
+        task.step(k);
+        let l = task.last();
+        assert_eq!(l.command.duty, l.signals.low);
+        assert!(l.command.duty.iter().all(|d| (0.0..=1.0).contains(d)));
+    }
+    assert_eq!(task.io().tick(), 20_000);
+    assert!(task.io().plant().state().pose.x > 0.1, "the averaged drive moves the robot");
+    // Switched: the duty is the switch state.
+    let cfg = SimConfig::paper(ControllerKind::Switched, 10_000.0);
+    let io = PlantIo::new(&cfg, &scenario).unwrap();
+    let mut task =
+        ControlTask::new(&cfg.controller, &scenario.trajectory, Watchdog::new(1).unwrap(), io).unwrap();
+    for k in 0..100 {
+        task.step(k);
+        assert_eq!(task.last().command.duty, task.last().command.u);
+    }
+    assert!(Command::SAFE.is_safe() && !Command { u: [1.0, 0.0], duty: [1.0, 0.0] }.is_safe());
+}
+
+#[test]
+fn control_task_rejects_segments_shorter_than_a_tick() {
+    let cfg = SimConfig::paper(ControllerKind::Switched, 10.0);
+    let scenario = Scenario::nominal(); // 1 s segments; at 10 Hz a tick is 0.1 s: fine
+    assert!(PlantIo::new(&cfg, &scenario).is_ok());
+    let cfg = SimConfig::paper(ControllerKind::Switched, 0.5);
+    let io = PlantIo::new(&cfg, &scenario).unwrap();
+    let e =
+        ControlTask::new(&cfg.controller, &scenario.trajectory, Watchdog::new(1).unwrap(), io).unwrap_err();
+    assert_eq!(e.reason, Reason::ShorterThanTick);
+    let mut bad = SimConfig::paper(ControllerKind::Switched, 10_000.0);
+    bad.initial_pose.y = f64::INFINITY;
+    assert_eq!(PlantIo::new(&bad, &scenario).unwrap_err().param, "initial_pose.y");
+}
+
+// ---- watchdog -------------------------------------------------------------------------------
+
+fn good() -> Measurement {
+    Measurement { omega: [1.0, 2.0], v: [3.0, 4.0], i: [0.1, 0.2], ..Default::default() }
+}
+
+#[test]
+fn watchdog_trips_after_the_timeout_and_latches() {
+    let mut wd = Watchdog::new(300).unwrap();
+    let m = good();
+    assert_eq!(wd.check(1_000, Some(&m)), Verdict::Fresh);
+    // Gaps of 100, 200, 300 ns are not longer than the timeout; 400 is.
+    assert_eq!(wd.check(1_100, None), Verdict::Hold);
+    assert_eq!(wd.check(1_200, None), Verdict::Hold);
+    assert_eq!(wd.check(1_300, None), Verdict::Hold);
+    assert!(!wd.tripped());
+    assert_eq!(wd.check(1_400, None), Verdict::Safe);
+    assert_eq!((wd.tripped(), wd.tripped_at_ns(), wd.trips(), wd.missing()), (true, Some(1_400), 1, 4));
+    // Latched: fresh data does not clear it.
+    assert_eq!(wd.check(1_500, Some(&m)), Verdict::Safe);
+    assert_eq!(wd.trips(), 1);
+    wd.reset();
+    assert!(!wd.tripped());
+    assert_eq!(wd.check(9_000, None), Verdict::Hold); // re-armed at 9000: the gap starts now
+    assert_eq!(wd.last_valid_ns(), Some(9_000));
+    assert_eq!(wd.check(9_301, None), Verdict::Safe);
+    assert_eq!(wd.trips(), 2);
+}
+
+#[test]
+fn watchdog_counts_invalid_measurements() {
+    let mut wd = Watchdog::new(250).unwrap();
+    let mut bad = good();
+    bad.v[1] = f64::NAN;
+    assert!(!is_valid(&bad) && is_valid(&good()));
+    let mut inf = good();
+    inf.pose.phi = f64::NEG_INFINITY;
+    assert!(!is_valid(&inf));
+    assert_eq!(wd.check(0, Some(&good())), Verdict::Fresh);
+    assert_eq!(wd.check(100, Some(&bad)), Verdict::Hold);
+    assert_eq!(wd.check(200, Some(&good())), Verdict::Fresh); // a short glitch is tolerated
+    assert_eq!(wd.check(300, Some(&bad)), Verdict::Hold);
+    assert_eq!(wd.check(400, Some(&inf)), Verdict::Hold);
+    assert_eq!(wd.check(500, None), Verdict::Safe); // 300 ns since 200
+    assert_eq!((wd.invalid(), wd.missing()), (3, 1));
+    assert_eq!(Watchdog::new(0).unwrap_err().reason, Reason::NotPositive);
+    assert_eq!(Watchdog::from_seconds(1e-6).unwrap().timeout_ns(), 1_000);
+    assert_eq!(Watchdog::from_seconds(0.0).unwrap_err().param, "watchdog.timeout_s");
+    assert_eq!(Watchdog::from_seconds(f64::NAN).unwrap_err().reason, Reason::NotFinite);
+}
+
+/// The simulated plant behind a sensor that drops or corrupts samples on ticks [from, to),
+/// recording every command written.
+struct Faulty {
+    inner: PlantIo,
+    k: u64,
+    from: u64,
+    to: u64,
+    nan: bool,
+    written: Vec<Command>,
+}
+
+impl Sensors for Faulty {
+    fn read(&mut self) -> Option<Measurement> {
+        let m = self.inner.read();
+        let k = self.k;
+        self.k += 1;
+        if !(self.from..self.to).contains(&k) {
+            return m;
+        }
+        if self.nan {
+            m.map(|mut m| {
+                m.omega[0] = f64::NAN;
+                m
+            })
+        } else {
+            None
+        }
+    }
+}
+
+impl Actuators for Faulty {
+    fn write(&mut self, cmd: &Command) {
+        self.written.push(*cmd);
+        self.inner.write(cmd);
+    }
+}
+
+fn faulty_task(from: u64, to: u64, nan: bool) -> ControlTask<Faulty> {
+    let scenario = Scenario::nominal();
+    let cfg = SimConfig::paper(ControllerKind::Switched, 10_000.0);
+    let inner = PlantIo::new(&cfg, &scenario).unwrap();
+    let io = Faulty { inner, k: 0, from, to, nan, written: vec![] };
+    // Period 100 µs; timeout 3 periods.
+    ControlTask::new(&cfg.controller, &scenario.trajectory, Watchdog::new(300_000).unwrap(), io).unwrap()
+}
+
+#[test]
+fn watchdog_in_the_loop_measurements_stop() {
+    for nan in [false, true] {
+        let mut task = faulty_task(5_000, u64::MAX, nan);
+        let mut outcomes = vec![];
+        for k in 0..5_010u64 {
+            outcomes.push(task.step(k * 100_000));
+        }
+        assert!(outcomes[..5_000].iter().all(|o| *o == Outcome::Ran));
+        // Ticks 5000-5002: gaps of 1, 2, 3 periods are held; tick 5003 (4 periods) trips.
+        assert_eq!(outcomes[5_000..5_003], [Outcome::Held; 3]);
+        assert!(outcomes[5_003..].iter().all(|o| *o == Outcome::Safe));
+        let w = &task.io().written;
+        assert!(w[5_000..5_003].iter().all(|c| *c == w[4_999]), "held commands repeat the last one");
+        assert!(w[5_003..].iter().all(Command::is_safe));
+        assert_eq!(task.safe_cause(), Some(SafeCause::Watchdog));
+        assert_eq!(task.watchdog().trips(), 1);
+        assert_eq!(task.watchdog().tripped_at_ns(), Some(5_003 * 100_000));
+        assert_eq!(
+            (task.watchdog().missing(), task.watchdog().invalid()),
+            if nan { (0, 10) } else { (10, 0) }
+        );
+        assert_eq!(task.held(), 3);
+        // The NaN never reached the controller: its own fault latch was not used.
+        assert_eq!(task.controller().fault_count(), 0);
+    }
+}
+
+#[test]
+fn watchdog_in_the_loop_tolerates_a_short_gap() {
+    let mut task = faulty_task(1_000, 1_003, true);
+    for k in 0..2_000u64 {
+        task.step(k * 100_000);
+    }
+    assert_eq!(task.safe_cause(), None);
+    assert_eq!((task.held(), task.watchdog().invalid(), task.watchdog().trips()), (3, 3, 0));
+    assert!(task.io().inner.plant().state().pose.x > 0.0);
+}
+
+#[test]
+fn executor_fault_puts_the_control_task_in_the_safe_state() {
+    // The fake clock makes every tick cost 1.5 periods: the first tick overruns.
+    struct Slow<'c>(&'c ManualClock, ControlTask<Faulty>);
+    impl Task for Slow<'_> {
+        fn run(&mut self, t: &TickInfo) {
+            self.1.run(t);
+            self.0.advance(150_000);
+        }
+        fn safe_state(&mut self) {
+            self.1.safe_state();
+        }
+    }
+    let clock = ManualClock::new(0);
+    let mut task = Slow(&clock, faulty_task(u64::MAX, u64::MAX, false));
+    let mut ex: Executor<8> = Executor::new(
+        ExecutorConfig::new(100_000, OverrunPolicy::Fault).unwrap(),
+        TickTimes::new(0, 1).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(ex.run(&mut &clock, &mut task, 100), Status::Faulted { slot: 0 });
+    assert_eq!(task.1.safe_cause(), Some(SafeCause::External));
+    assert!(task.1.io().written.last().unwrap().is_safe());
+    assert_eq!(task.1.io().written.len(), 2); // tick 0's command, then the safe state
+                                              // Further steps keep writing the safe state.
+    assert_eq!(task.1.step(1), Outcome::Safe);
+}

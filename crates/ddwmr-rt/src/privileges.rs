@@ -1,0 +1,243 @@
+//! Real-time privileges, taken when the process is allowed to and given back afterwards:
+//! `mlockall(MCL_CURRENT | MCL_FUTURE)` (no page faults in the loop), `SCHED_FIFO` for the
+//! calling thread (not preempted by normal tasks), and a 1 ns timer slack (the kernel's default
+//! of 50 µs for normal threads would delay every wake-up by up to that much).
+//!
+//! None of these needs root to *try*: a refusal is recorded in [`RtStatus`], the run goes on
+//! with normal scheduling, and [`RtStatus::warning`] is one line saying so. Nothing here
+//! allocates.
+
+use core::fmt;
+
+/// What to ask for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RtOptions {
+    /// Lock all current and future pages in RAM (`mlockall`).
+    pub lock_memory: bool,
+    /// `SCHED_FIFO` priority for the calling thread (1–99), or `None` to keep the scheduler.
+    pub fifo_priority: Option<i32>,
+    /// Timer slack of the calling thread, ns (`PR_SET_TIMERSLACK`), or `None` to keep it.
+    pub timer_slack_ns: Option<u64>,
+    /// Stack touched before the loop starts so its pages are resident, bytes.
+    pub prefault_stack_bytes: usize,
+}
+
+/// Default `SCHED_FIFO` priority: high, but below the kernel's own per-CPU threads (99).
+pub const DEFAULT_FIFO_PRIORITY: i32 = 80;
+
+/// Fixed size of the stack prefault buffer.
+const PREFAULT_MAX: usize = 128 * 1024;
+
+impl Default for RtOptions {
+    /// Everything requested: locked memory, `SCHED_FIFO` at [`DEFAULT_FIFO_PRIORITY`], 1 ns
+    /// timer slack, 64 KiB of stack prefaulted.
+    fn default() -> Self {
+        Self {
+            lock_memory: true,
+            fifo_priority: Some(DEFAULT_FIFO_PRIORITY),
+            timer_slack_ns: Some(1),
+            prefault_stack_bytes: 64 * 1024,
+        }
+    }
+}
+
+impl RtOptions {
+    /// Ask for nothing (normal scheduling, pageable memory, default timer slack).
+    pub const fn none() -> Self {
+        Self { lock_memory: false, fifo_priority: None, timer_slack_ns: None, prefault_stack_bytes: 0 }
+    }
+}
+
+/// The outcome of one request.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Grant {
+    /// Not asked for.
+    #[default]
+    NotRequested,
+    /// In effect.
+    Granted,
+    /// Refused by the kernel with this `errno`.
+    Denied(i32),
+}
+
+impl Grant {
+    fn from_rc(rc: libc::c_int) -> Self {
+        if rc == 0 {
+            Self::Granted
+        } else {
+            Self::Denied(errno())
+        }
+    }
+
+    /// Whether a request was refused.
+    pub fn denied(&self) -> bool {
+        matches!(self, Self::Denied(_))
+    }
+}
+
+impl fmt::Display for Grant {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Self::NotRequested => f.write_str("not requested"),
+            Self::Granted => f.write_str("granted"),
+            Self::Denied(e) => write!(f, "denied ({})", ErrnoName(e)),
+        }
+    }
+}
+
+/// An errno as its usual name where known (`EPERM`…), else `errno N`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ErrnoName(pub i32);
+
+impl fmt::Display for ErrnoName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let name = match self.0 {
+            libc::EPERM => "EPERM",
+            libc::ENOMEM => "ENOMEM",
+            libc::EINVAL => "EINVAL",
+            libc::EAGAIN => "EAGAIN",
+            libc::ESRCH => "ESRCH",
+            libc::ENOSYS => "ENOSYS",
+            e => return write!(f, "errno {e}"),
+        };
+        f.write_str(name)
+    }
+}
+
+/// What was granted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RtStatus {
+    /// `mlockall(MCL_CURRENT | MCL_FUTURE)`.
+    pub memory_lock: Grant,
+    /// `SCHED_FIFO` for the calling thread.
+    pub sched_fifo: Grant,
+    /// The requested `SCHED_FIFO` priority (0 if not requested).
+    pub fifo_priority: i32,
+    /// `PR_SET_TIMERSLACK`.
+    pub timer_slack: Grant,
+}
+
+impl RtStatus {
+    /// The one-line warning to show when something requested was refused (`None` otherwise).
+    pub fn warning(&self) -> Option<Warning> {
+        (self.memory_lock.denied() || self.sched_fifo.denied() || self.timer_slack.denied())
+            .then_some(Warning(*self))
+    }
+}
+
+/// One line, no trailing newline: which real-time privileges were refused and what that means.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Warning(pub RtStatus);
+
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let s = &self.0;
+        f.write_str("real-time privileges not granted (")?;
+        let mut first = true;
+        for (name, g) in
+            [("mlockall", s.memory_lock), ("SCHED_FIFO", s.sched_fifo), ("timer slack", s.timer_slack)]
+        {
+            if let Grant::Denied(e) = g {
+                write!(f, "{}{name}: {}", if first { "" } else { ", " }, ErrnoName(e))?;
+                first = false;
+            }
+        }
+        f.write_str(
+            "); running with normal scheduling and pageable memory, so expect wake-up latency \
+             outliers of a millisecond or more (grant CAP_SYS_NICE/CAP_IPC_LOCK or rtprio/memlock \
+             limits to enable them)",
+        )
+    }
+}
+
+fn errno() -> i32 {
+    // SAFETY: __errno_location returns the calling thread's errno slot, always valid.
+    unsafe { *libc::__errno_location() }
+}
+
+/// Privileges held for the duration of a run; dropping it restores the previous scheduler
+/// and timer slack and unlocks memory if it was locked here.
+#[derive(Debug)]
+pub struct RtGuard {
+    status: RtStatus,
+    prev_sched: Option<(libc::c_int, libc::sched_param)>,
+    prev_slack: Option<libc::c_ulong>,
+    locked: bool,
+}
+
+impl RtGuard {
+    /// Requests what `opts` asks for and records the outcome (never fails, never panics).
+    pub fn acquire(opts: &RtOptions) -> Self {
+        let mut g = Self { status: RtStatus::default(), prev_sched: None, prev_slack: None, locked: false };
+        if opts.lock_memory {
+            // SAFETY: plain syscall, no pointers.
+            let rc = unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) };
+            g.status.memory_lock = Grant::from_rc(rc);
+            g.locked = rc == 0;
+        }
+        if let Some(prio) = opts.fifo_priority {
+            g.status.fifo_priority = prio;
+            let mut prev = libc::sched_param { sched_priority: 0 };
+            // SAFETY: pid 0 = the calling thread; `prev` is a valid, writable sched_param.
+            let policy = unsafe { libc::sched_getscheduler(0) };
+            let got = unsafe { libc::sched_getparam(0, &mut prev) };
+            let param = libc::sched_param { sched_priority: prio };
+            // SAFETY: `param` is a valid sched_param. SCHED_RESET_ON_FORK keeps children normal.
+            let rc =
+                unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO | libc::SCHED_RESET_ON_FORK, &param) };
+            g.status.sched_fifo = Grant::from_rc(rc);
+            if rc == 0 && policy >= 0 && got == 0 {
+                g.prev_sched = Some((policy, prev));
+            }
+        }
+        if let Some(ns) = opts.timer_slack_ns {
+            // SAFETY: PR_GET_TIMERSLACK returns the slack (ns) as the result; no pointers.
+            let prev = unsafe { libc::prctl(libc::PR_GET_TIMERSLACK, 0, 0, 0, 0) };
+            let ns = libc::c_ulong::try_from(ns.max(1)).unwrap_or(libc::c_ulong::MAX);
+            // SAFETY: PR_SET_TIMERSLACK takes the slack by value.
+            let rc = unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, ns, 0, 0, 0) };
+            g.status.timer_slack = Grant::from_rc(rc);
+            if rc == 0 && prev > 0 {
+                g.prev_slack = Some(prev as libc::c_ulong);
+            }
+        }
+        if opts.prefault_stack_bytes > 0 {
+            prefault_stack(opts.prefault_stack_bytes);
+        }
+        g
+    }
+
+    /// What was granted.
+    pub fn status(&self) -> &RtStatus {
+        &self.status
+    }
+}
+
+impl Drop for RtGuard {
+    fn drop(&mut self) {
+        if let Some((policy, param)) = self.prev_sched.take() {
+            // SAFETY: restores the policy and parameters read before the change.
+            unsafe { libc::sched_setscheduler(0, policy, &param) };
+        }
+        if let Some(ns) = self.prev_slack.take() {
+            // SAFETY: by-value argument.
+            unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, ns, 0, 0, 0) };
+        }
+        if self.locked {
+            // SAFETY: plain syscall.
+            unsafe { libc::munlockall() };
+        }
+    }
+}
+
+/// Touches `bytes` (at most 128 KiB) of stack so those pages are mapped (and locked, with
+/// `MCL_FUTURE`) before the loop runs.
+#[inline(never)]
+fn prefault_stack(bytes: usize) {
+    let mut buf = [0u8; PREFAULT_MAX];
+    let n = bytes.min(PREFAULT_MAX);
+    for chunk in buf[..n].chunks_mut(4096) {
+        chunk[0] = 1;
+    }
+    core::hint::black_box(&mut buf);
+}
