@@ -284,7 +284,7 @@ impl UpperGains {
         Ok(self)
     }
 
-    /// α = 1/K3 (eq. 4 with the stability condition of [63]).
+    /// α = 1/K3 (eq. 4 with the stability condition of ref. \[63\]).
     #[inline]
     pub fn alpha(&self) -> f64 {
         1.0 / self.k3

@@ -4,7 +4,7 @@
 //!
 //! Discretisation choices the paper leaves open (DESIGN.md §5):
 //! - integrals are explicit rectangles: the value used at tick k is Σ_{m<k} e_m·T_level;
-//! - ω̇*, v̇*, v̈* and the measured v̇ come from dirty derivatives (see [`derivative`]) at the
+//! - ω̇*, v̇*, v̈* and the measured v̇ come from dirty derivatives (see [`derivative`](super::derivative)) at the
 //!   rate of the level that uses them; ω̇* may instead be analytic ([`OmegaRefDot::Analytic`]);
 //! - ϑ is clamped to [0, E_nominal] and u_av to [0, 1]; the integral of a clamped level is
 //!   frozen while it is clamped (anti-windup);
@@ -27,7 +27,7 @@ pub enum ControllerKind {
     /// Sliding mode + PI on the converter (the paper's contribution).
     #[default]
     Switched,
-    /// Average flatness control + sigma-delta (the paper's baseline, its ref. [7]).
+    /// Average flatness control + sigma-delta (the paper's baseline, its ref. \[7\]).
     Average,
 }
 
