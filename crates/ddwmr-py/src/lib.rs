@@ -5,7 +5,7 @@
 
 use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::create_exception;
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::{PyMemoryError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -459,15 +459,17 @@ impl Simulation {
         }
         let dec = decimate as u64;
         let kept = n.div_ceil(dec) as usize;
+        // Reserve up front, fallibly: an absurd `seconds` becomes a MemoryError, not an abort.
+        let mut cols = columns(SIGNALS.len() + 2, kept)?;
         let Self { sim, acc, .. } = self;
-        let cols = py.detach(|| {
-            let mut cols: Vec<Vec<f64>> = (0..SIGNALS.len() + 2).map(|_| Vec::with_capacity(kept)).collect();
+        let cols = py.detach(move || {
             let mut sum = [0.0f64; 2];
             let mut count = 0u64;
             for k in 0..n {
                 let r = sim.step();
                 acc.push_record(&r);
-                if k % dec == 0 {
+                // A kept record opens each window of `dec` ticks (no division per tick).
+                if count == 0 {
                     for (c, v) in cols.iter_mut().zip(values(&r)) {
                         c.push(v);
                     }
@@ -529,6 +531,18 @@ impl Simulation {
     fn steps_for(&self, seconds: Option<f64>, steps: Option<i64>) -> PyResult<u64> {
         steps_for(self.sim.time(), self.sim.scenario().trajectory.duration(), self.sim.dt(), seconds, steps)
     }
+}
+
+/// `n` empty columns with room for `len` values each, or a MemoryError naming the size.
+fn columns(n: usize, len: usize) -> PyResult<Vec<Vec<f64>>> {
+    (0..n)
+        .map(|_| {
+            let mut c = Vec::new();
+            c.try_reserve_exact(len).map(|_| c).map_err(|_| {
+                PyMemoryError::new_err(format!("a trace of {len} samples x {n} signals does not fit in memory"))
+            })
+        })
+        .collect()
 }
 
 /// Ticks to run: `steps`, or `seconds`, or (closed loop) to `end` from `now`.
