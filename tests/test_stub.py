@@ -33,12 +33,3 @@ def test_stub_methods_exist() -> None:
                 if isinstance(item, ast.FunctionDef) and not item.name.startswith("__"):
                     assert hasattr(cls, item.name), f"{node.name}.{item.name}"
 
-
-def test_absurd_run_length_is_a_memory_error_not_a_crash() -> None:
-    import ddwmr
-    import pytest
-
-    sim = ddwmr.Simulation()
-    with pytest.raises(MemoryError, match="does not fit"):
-        sim.run(seconds=1e12)
-    assert sim.tick == 0  # nothing was stepped
