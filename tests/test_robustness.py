@@ -1,9 +1,8 @@
 """Bad requests at run time end in Python exceptions, never in a crash."""
 
+import ddwmr
 import numpy as np
 import pytest
-
-import ddwmr
 
 
 def test_absurd_run_length_is_a_memory_error_not_a_crash() -> None:
