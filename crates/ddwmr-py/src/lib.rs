@@ -539,7 +539,9 @@ fn columns(n: usize, len: usize) -> PyResult<Vec<Vec<f64>>> {
         .map(|_| {
             let mut c = Vec::new();
             c.try_reserve_exact(len).map(|_| c).map_err(|_| {
-                PyMemoryError::new_err(format!("a trace of {len} samples x {n} signals does not fit in memory"))
+                PyMemoryError::new_err(format!(
+                    "a trace of {len} samples x {n} signals does not fit in memory"
+                ))
             })
         })
         .collect()

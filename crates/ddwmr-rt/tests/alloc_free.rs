@@ -4,41 +4,16 @@
 //! to `ddwmr_rt::run` to its return, taking and giving back the privileges included.
 //! Own binary (harness = false) so no test-harness thread allocates concurrently.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
+use ddwmr_alloc_count::{allocations, assert_installed, Counting};
 use ddwmr_core::{ControllerKind, OverrunPolicy, Scenario, SimConfig};
 use ddwmr_rt::{RtOptions, RunConfig};
-
-struct Counting;
-
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards to `System` unchanged; only counts.
-#[allow(unsafe_code)]
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
 fn main() {
     // The counter must see allocations at all, or the check below proves nothing.
-    let before = ALLOCS.load(Ordering::SeqCst);
-    let v: Vec<u8> = Vec::with_capacity(16);
-    std::hint::black_box(&v);
-    assert!(ALLOCS.load(Ordering::SeqCst) > before, "counting allocator is not installed");
+    assert_installed();
 
     let scenario = Scenario::load_steps();
     let mut passed = 0;
@@ -48,9 +23,9 @@ fn main() {
                 let sim = SimConfig::paper(kind, 10_000.0);
                 let mut task = ddwmr_rt::simulated_loop(&sim, &scenario, 0.005).expect("valid");
                 let cfg = RunConfig { rt, ..RunConfig::new(10_000.0, 0.1, policy).expect("valid") };
-                let start = ALLOCS.load(Ordering::SeqCst);
+                let start = allocations();
                 let report = ddwmr_rt::run(&cfg, &mut task).expect("valid");
-                let allocated = ALLOCS.load(Ordering::SeqCst) - start;
+                let allocated = allocations() - start;
                 assert_eq!(allocated, 0, "{kind:?}/{policy:?}: {allocated} allocations in the run");
                 assert!(report.consistent(), "{report:?}");
                 // Fault may stop at the first late wake-up; the others run every slot.
