@@ -16,8 +16,24 @@ pub fn voltage(
     kp: f64,
     ki: f64,
 ) -> f64 {
+    voltage_with_inv_phi(omega, omega_ref, omega_ref_dot, integral, zeta, 1.0 / phi, kp, ki)
+}
+
+/// [`voltage`] with 1/φ precomputed (V·s²/rad), so the step divides by nothing.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn voltage_with_inv_phi(
+    omega: f64,
+    omega_ref: f64,
+    omega_ref_dot: f64,
+    integral: f64,
+    zeta: f64,
+    inv_phi: f64,
+    kp: f64,
+    ki: f64,
+) -> f64 {
     let delta = omega_ref_dot - kp * (omega - omega_ref) - ki * integral;
-    (delta + zeta * omega) / phi
+    (delta + zeta * omega) * inv_phi
 }
 
 #[cfg(test)]

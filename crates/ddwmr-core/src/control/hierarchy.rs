@@ -133,7 +133,8 @@ struct Design {
     kp_w: f64,
     ki_w: f64,
     zeta: [f64; 2],
-    phi: [f64; 2],
+    inv_phi: [f64; 2],
+    inv_wheel_r: f64,
     e_max: [f64; 2],
     c: [f64; 2],
     inv_r: [f64; 2],
@@ -204,7 +205,8 @@ impl Controller {
             kp_w,
             ki_w,
             zeta: [p.motor[0].zeta(), p.motor[1].zeta()],
-            phi: [p.motor[0].phi(), p.motor[1].phi()],
+            inv_phi: [1.0 / p.motor[0].phi(), 1.0 / p.motor[1].phi()],
+            inv_wheel_r: 1.0 / p.robot.r,
             e_max: [p.buck[0].e, p.buck[1].e],
             c: [p.buck[0].c, p.buck[1].c],
             inv_r: [1.0 / p.buck[0].r, 1.0 / p.buck[1].r],
@@ -286,8 +288,17 @@ impl Controller {
             s.e = kinematic::errors_with(&m.pose, reference, g.k2, d.alpha, trig);
             // e3 = φ* − φ, so its sin and cos follow from the two headings' without libm.
             let e3 = reference_trig.minus(trig);
-            s.omega_ref =
-                kinematic::wheel_speed_refs_with(s.e, e3, refs.v, refs.w, g.k1, g.k2, g.k3, &d.robot);
+            s.omega_ref = kinematic::wheel_speed_refs_with(
+                s.e,
+                e3,
+                refs.v,
+                refs.w,
+                g.k1,
+                g.k2,
+                g.k3,
+                d.robot.l,
+                d.inv_wheel_r,
+            );
             if d.analytic {
                 let (v, w) = kinematic::body_velocity(m.omega, &d.robot);
                 let e_dot = kinematic::error_rates_with(s.e, e3, v, w, refs.v, refs.w, g.k2, d.alpha);
@@ -303,13 +314,13 @@ impl Controller {
                 if !d.analytic {
                     s.omega_ref_dot[j] = w.d_wref.update(s.omega_ref[j], &d.coef_m);
                 }
-                let raw = flatness::voltage(
+                let raw = flatness::voltage_with_inv_phi(
                     m.omega[j],
                     s.omega_ref[j],
                     s.omega_ref_dot[j],
                     w.int_w,
                     d.zeta[j],
-                    d.phi[j],
+                    d.inv_phi[j],
                     d.kp_w,
                     d.ki_w,
                 );

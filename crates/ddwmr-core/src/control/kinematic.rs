@@ -34,10 +34,11 @@ pub fn wheel_speed_refs(
     k3: f64,
     robot: &Robot,
 ) -> [f64; 2] {
-    wheel_speed_refs_with(e, Trig::of(e[2]), v_ref, w_ref, k1, k2, k3, robot)
+    wheel_speed_refs_with(e, Trig::of(e[2]), v_ref, w_ref, k1, k2, k3, robot.l, 1.0 / robot.r)
 }
 
-/// [`wheel_speed_refs`] with sin e3, cos e3 already known.
+/// [`wheel_speed_refs`] with sin e3, cos e3 already known and the geometry as half track `l`
+/// (m) and 1/r (1/m), so the step divides by nothing.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn wheel_speed_refs_with(
@@ -48,13 +49,12 @@ pub fn wheel_speed_refs_with(
     k1: f64,
     k2: f64,
     k3: f64,
-    robot: &Robot,
+    l: f64,
+    inv_r: f64,
 ) -> [f64; 2] {
     let (s3, c3) = (e3.sin, e3.cos);
-    let l = robot.l;
     let common = v_ref * c3 + k1 * e[0];
     let turn = v_ref * l * k2 * e[1] + l * (w_ref + k3 * s3);
-    let inv_r = 1.0 / robot.r;
     [(common + turn) * inv_r, (common - turn) * inv_r]
 }
 

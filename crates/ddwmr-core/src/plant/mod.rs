@@ -40,6 +40,9 @@ pub struct Plant {
     e_scale: [f64; 2],
     /// Supply voltage actually applied, E_j·scale_j, V.
     e_now: [f64; 2],
+    /// r/2 and r/(2l) of eq. 2, precomputed.
+    half_r: f64,
+    r_over_2l: f64,
 }
 
 impl Plant {
@@ -63,6 +66,8 @@ impl Plant {
             r_scale: [1.0; 2],
             e_scale: [1.0; 2],
             e_now: [params.buck[0].e, params.buck[1].e],
+            half_r: 0.5 * params.robot.r,
+            r_over_2l: params.robot.r / (2.0 * params.robot.l),
         };
         p.reserve_load_scale(1.0);
         for j in 0..2 {
@@ -126,9 +131,8 @@ impl Plant {
             let uj = if uj >= 0.0 { uj.min(1.0) } else { 0.0 };
             dtheta[j] = self.disc[j].step(&mut self.x[j], self.e_now[j] * uj);
         }
-        let robot = self.params.robot;
-        let ds = 0.5 * robot.r * (dtheta[0] + dtheta[1]);
-        let dphi = robot.r * (dtheta[0] - dtheta[1]) / (2.0 * robot.l);
+        let ds = self.half_r * (dtheta[0] + dtheta[1]);
+        let dphi = self.r_over_2l * (dtheta[0] - dtheta[1]);
         self.pose.advance_arc(ds, dphi);
     }
 
