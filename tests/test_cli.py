@@ -1,8 +1,7 @@
 """End-to-end tests of the `ddwmr` command line against the compiled module.
 
-Each test runs `python -m ddwmr.cli ...` in a subprocess, as a user would; they
-are skipped until `ddwmr._ddwmr` is built. The CLI logic itself is also covered
-without the module in test_scenario_file.py (with a stand-in API).
+Each test runs `python -m ddwmr.cli ...` in a subprocess, as a user would; the
+in-process CLI and scenario-file logic is covered in test_scenario_file.py.
 """
 
 from __future__ import annotations

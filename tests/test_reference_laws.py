@@ -231,5 +231,6 @@ def test_bezier_psi_endpoints_and_monotone(
     assert float(laws.bezier_psi(t1, t0, t1)) == pytest.approx(1.0, abs=1e-12)
     t = np.sort(np.array(ts))
     psi = laws.bezier_psi(t, t0, t1)
-    assert np.all((psi >= 0.0) & (psi <= 1.0))
+    # Evaluated in floating point, ψ just below s = 1 may round one ulp above 1.
+    assert np.all((psi >= 0.0) & (psi <= 1.0 + np.finfo(float).eps))
     assert np.all(np.diff(psi) >= -1e-15)

@@ -1,9 +1,7 @@
 """Scenario files: parsing, validation messages, building, and the CLI front end.
 
-The compiled module is not needed: `build()` and the CLI are exercised against
-`FakeApi`, a small stand-in that follows the public API contract (same names,
-same keyword arguments, ConfigError on values it rejects). The real module is
-tested end to end in test_cli.py.
+`build()`, `make_simulation()` and the CLI run against the real ddwmr API (short
+runs only); test_cli.py covers the same CLI end to end in subprocesses.
 """
 
 from __future__ import annotations
@@ -12,15 +10,15 @@ import dataclasses
 import json
 import pickle
 import re
-from collections.abc import Callable, Sequence
+from collections.abc import Mapping
 from pathlib import Path
-from types import SimpleNamespace
-from typing import Any, ClassVar
 
+import ddwmr
 import numpy as np
 import pytest
 from ddwmr import cli
 from ddwmr import scenario_file as sf
+from ddwmr.report import mask_empty_window
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
@@ -273,285 +271,119 @@ def test_error_survives_pickling() -> None:
     assert isinstance(again, ValueError)
 
 
-# --------------------------------------------------------------------------- stand-in API
+# --------------------------------------------------------------------------- build (real API)
+
+PAPER = ddwmr.Params()
 
 
-class FakeConfigError(ValueError):
-    pass
+def build_file(tmp_path: Path, text: str) -> sf.BuiltScenario:
+    return sf.build(sf.load(write(tmp_path, text)))
 
 
-@dataclasses.dataclass(frozen=True)
-class FakeMotor:
-    tau: float
-    K: float
-    ke: float = 1.2
-    Ra: float = 1.5
-    La: float = 2e-3
-    km: float | None = None
-
-    def __post_init__(self) -> None:
-        # The real module rejects motors whose derived friction would be negative.
-        km = self.ke if self.km is None else self.km
-        b = (km / self.K - self.ke * km) / self.Ra
-        if b < 0:
-            raise FakeConfigError(f"motor.ke = {self.ke}: derived friction b = {b:.3g} must be >= 0")
-
-    def replace(self, **kw: float) -> FakeMotor:
-        return dataclasses.replace(self, **kw)
-
-
-@dataclasses.dataclass(frozen=True)
-class FakeBuck:
-    L: float
-    C: float
-    R: float
-    E: float
-
-    def replace(self, **kw: float) -> FakeBuck:
-        return dataclasses.replace(self, **kw)
-
-
-@dataclasses.dataclass(frozen=True)
-class FakeParams:
-    r: float = 0.075
-    l: float = 0.19
-    motor_r: FakeMotor = FakeMotor(0.02, 0.634)
-    motor_l: FakeMotor = FakeMotor(0.02, 0.580)
-    buck_r: FakeBuck = FakeBuck(10.129e-3, 220e-6, 100, 28)
-    buck_l: FakeBuck = FakeBuck(10.6e-3, 220e-6, 100, 28)
-
-    def replace(self, **kw: Any) -> FakeParams:
-        return dataclasses.replace(self, **kw)
-
-
-PAPER_SEGMENTS = [
-    (0, 1, 0, 0.5, 0, 0),
-    (1, 2, 0.5, 0.5, 0, 0),
-    (2, 3, 0.5, 0.3, 0, 0.9),
-    (3, 6.5, 0.3, 0.3, 0.9, 0.9),
-    (6.5, 9, 0.3, 0.3, 0.9, -0.9),
-    (9, 12.5, 0.3, 0.3, -0.9, -0.9),
-    (12.5, 15.8, 0.3, 0.3, -0.9, 0),
-    (15.8, 16.8, 0.3, 0, 0, 0),
-]
-
-
-class FakeTrajectory:
-    def __init__(self, segments: Sequence[tuple[float, ...]]) -> None:
-        self.segments = list(segments)
-        self.duration = float(self.segments[-1][1])
-
-    @classmethod
-    def paper(cls) -> FakeTrajectory:
-        return cls(PAPER_SEGMENTS)
-
-
-@dataclasses.dataclass(frozen=True)
-class FakeEvent:
-    t: float
-    quantity: str
-    scale: float
-    converter: str = "both"
-
-
-class FakeScenario:
-    TABLES: ClassVar[dict[str, list[FakeEvent]]] = {
-        "nominal": [],
-        "load-steps": [FakeEvent(3, "R", 0.09), FakeEvent(8, "R", 1.0), FakeEvent(13, "R", 0.09)],
-        "supply-steps": [FakeEvent(3, "E", 0.65), FakeEvent(8, "E", 1.0), FakeEvent(13, "E", 0.65)],
-    }
-
-    def __init__(self, trajectory: FakeTrajectory, events: list[FakeEvent] | None = None, name: str = "custom") -> None:
-        self.trajectory, self.events, self.name = trajectory, list(events or []), name
-
-    @classmethod
-    def builtin(cls, name: str) -> FakeScenario:
-        if name not in cls.TABLES:
-            raise FakeConfigError(f"scenario = {name!r}: unknown")
-        return cls(FakeTrajectory.paper(), cls.TABLES[name], name)
-
-
-TRACE_KEYS = [
-    "t",
-    "x",
-    "y",
-    "phi",
-    "x_ref",
-    "y_ref",
-    "phi_ref",
-    "e1",
-    "e2",
-    "e3",
-    "omega_r",
-    "omega_l",
-    "omega_r_ref",
-    "omega_l_ref",
-    "v_r",
-    "v_l",
-    "v_r_ref",
-    "v_l_ref",
-    "i_r",
-    "i_l",
-    "ia_r",
-    "ia_l",
-    "u_r",
-    "u_l",
-]
-# Period 5 with 2 ones: duty 0.4 exactly over any multiple of 5 steps.
-U_PATTERN = {"switched": (0.4, 5), "average": (0.75, 4)}
-FAKE_METRICS = {
-    "switched": {
-        "pos_err_rms": 0.010,
-        "pos_err_max": 0.030,
-        "pos_err_end": 0.004,
-        "heading_err_max": 0.05,
-        "omega_err_rms_r": 0.20,
-        "omega_err_rms_l": 0.21,
-        "v_err_rms_r": 0.10,
-        "v_err_rms_l": 0.11,
-        "switch_freq_r": 9_000.0,
-        "switch_freq_l": 8_500.0,
-    },
-    "average": {
-        "pos_err_rms": 0.012,
-        "pos_err_max": 0.029,
-        "pos_err_end": 0.010,
-        "heading_err_max": 0.04,
-        "omega_err_rms_r": 0.40,
-        "omega_err_rms_l": 0.41,
-        "v_err_rms_r": 0.30,
-        "v_err_rms_l": 0.31,
-        "switch_freq_r": 12_000.0,
-        "switch_freq_l": 12_500.0,
-    },
-}
-
-
-class FakeSimulation:
-    def __init__(
-        self,
-        controller: str = "switched",
-        scenario: FakeScenario | None = None,
-        params: FakeParams | None = None,
-        gains: Any = None,
-        plant: str = "coupled",
-        rate_hz: int = 50_000,
-        initial_pose: tuple[float, float, float] = (0, 0, 0),
-        *,
-        rates_hz: tuple[float, float, float] | None = None,
-        td: float | None = None,
-        omega_ref_dot: str = "dirty",
-    ) -> None:
-        self.rates_hz, self.td, self.omega_ref_dot = rates_hz, td, omega_ref_dot
-        if rate_hz > 100_000:
-            raise FakeConfigError(f"rate_hz = {rate_hz}: above the 100 kHz the fake supports")
-        self.controller, self.scenario, self.params, self.gains = controller, scenario, params, gains
-        self.plant, self.rate_hz, self.initial_pose = plant, rate_hz, initial_pose
-        self.tick = 0
-
-    def run(self, seconds: float | None = None, steps: int | None = None, decimate: int = 1) -> dict[str, np.ndarray]:
-        n = steps if steps is not None else round((seconds or 1.0) * self.rate_hz)
-        k = self.tick + np.arange(n)
-        self.tick += n
-        t = k / self.rate_hz
-        trace = {key: np.sin(t + i) for i, key in enumerate(TRACE_KEYS)}
-        duty, period = U_PATTERN[self.controller]
-        ones = round(duty * period)
-        trace["t"] = t
-        trace["u_r"] = (k % period < ones).astype(float)
-        trace["u_l"] = 1.0 - trace["u_r"]
-        out = {key: v[::decimate] for key, v in trace.items()}
-        # Like the real run(): the mean u over each kept sample's block of `decimate` ticks.
-        for side in ("r", "l"):
-            u = trace[f"u_{side}"]
-            out[f"duty_{side}"] = np.array([u[i : i + decimate].mean() for i in range(0, n, decimate)])
-        return out
-
-    def metrics(self) -> dict[str, float]:
-        return {**FAKE_METRICS[self.controller], "samples": float(self.tick)}  # the real one has it too
-
-
-def make_fake_api() -> SimpleNamespace:
-    def gains(**defaults: float) -> Callable[..., SimpleNamespace]:
-        def make(**kw: float) -> SimpleNamespace:
-            unknown = set(kw) - set(defaults)
-            if unknown:
-                raise TypeError(f"unexpected keyword {sorted(unknown)}")
-            return SimpleNamespace(**{**defaults, **kw})
-
-        return make
-
-    return SimpleNamespace(
-        Motor=FakeMotor,
-        Buck=FakeBuck,
-        Params=FakeParams,
-        Trajectory=FakeTrajectory,
-        Event=FakeEvent,
-        Scenario=FakeScenario,
-        Simulation=FakeSimulation,
-        ConfigError=FakeConfigError,
-        __version__="0.0.0-fake",
-        SwitchedGains=gains(K1=3, K2=2, K3=3, zeta1=0.4, wn1=10, Kp=45, Ki=100, hysteresis=0.0),
-        AverageGains=gains(K1=15, K2=2, K3=20, zeta1=3, wn1=20, a2=180, xi2=150, wn2=400),
-    )
-
-
-@pytest.fixture
-def fake_api(monkeypatch: pytest.MonkeyPatch) -> SimpleNamespace:
-    api = make_fake_api()
-    monkeypatch.setattr(sf, "load_api", lambda: api)
-    return api
-
-
-# --------------------------------------------------------------------------- build
-
-
-def test_build_the_documented_example(tmp_path: Path, fake_api: SimpleNamespace) -> None:
-    built = sf.build(sf.load(write(tmp_path, _doc_example())), fake_api)  # type: ignore[arg-type]
+def test_build_the_documented_example(tmp_path: Path) -> None:
+    built = build_file(tmp_path, _doc_example())
     assert built.name == "right-load-step"
     assert built.controllers == ("switched", "average")
     assert built.seconds == 16.8
-    assert built.scenario.trajectory.segments[7] == (15.8, 16.8, 0.3, 0.0, 0.0, 0.0)
-    assert built.scenario.events[1] == FakeEvent(8.0, "R", 1.0, "right")
-    assert built.params.motor_l == FakeMotor(0.02, 0.55)
-    assert built.params.motor_r == FakeMotor(0.02, 0.634)
-    assert built.gains["switched"].Kp == 30.0
-    assert built.gains["switched"].Ki == 100
-    assert "average" not in built.gains  # no overrides: the paper's gains (None)
-    sim = sf.make_simulation(built, "average", fake_api)  # type: ignore[arg-type]
-    assert (sim.controller, sim.gains, sim.rate_hz) == ("average", None, 50_000)
+    assert built.scenario.trajectory == ddwmr.Trajectory.paper()  # the doc writes Table 1 out
+    assert built.scenario.events == (
+        ddwmr.Event(3.0, "R", 0.09, "right"),
+        ddwmr.Event(8.0, "R", 1.0, "right"),
+    )
+    # Only the overridden values change; the rest stay the paper's.
+    assert isinstance(built.params, ddwmr.Params)
+    assert built.params == PAPER.replace(
+        motor_l=PAPER.motor_l.replace(K=0.55), buck_r=PAPER.buck_r.replace(R=100.0)
+    )
+    assert built.params.motor_l.tau == PAPER.motor_l.tau
+    assert built.gains == {"switched": ddwmr.SwitchedGains(Kp=30.0)}  # no average overrides: None
+    assert built.options == {"rates_hz": (50_000.0, 10_000.0, 50_000.0), "td": 1e-3, "omega_ref_dot": "dirty"}
+    sim = sf.make_simulation(built, "average")
+    assert isinstance(sim, ddwmr.Simulation)
+    assert (sim.controller, sim.scenario, sim.tick) == ("average", built.scenario, 0)  # type: ignore[attr-defined]
+    assert sim.dt == pytest.approx(1 / 50_000)
 
 
-def test_build_defaults_pass_none(tmp_path: Path, fake_api: SimpleNamespace) -> None:
-    built = sf.build(sf.load(write(tmp_path, MINIMAL)), fake_api)  # type: ignore[arg-type]
+def test_build_defaults_pass_none(tmp_path: Path) -> None:
+    built = build_file(tmp_path, MINIMAL)
     assert built.params is None
     assert built.gains == {}
-    assert built.seconds == 16.8
+    assert built.options == {}
+    assert built.seconds == ddwmr.Trajectory.paper().duration
 
 
-def test_config_error_is_reported_with_file_and_key(tmp_path: Path, fake_api: SimpleNamespace) -> None:
-    # ke = 2 passes the file checks (positive) but gives b < 0 for K = 0.634.
+@pytest.mark.parametrize("name", sf.BUILTIN_SCENARIOS)
+def test_shipped_files_build_the_builtin_scenarios(name: str) -> None:
+    # The TOML copies of Tables 2/3 must be exactly what the core's built-ins are.
+    built = sf.build(sf.load(SCENARIOS / f"{name}.toml"))
+    assert built.scenario == ddwmr.Scenario.builtin(name)
+
+
+def test_config_error_is_reported_with_file_and_key(tmp_path: Path) -> None:
+    # ke = 2 passes the file checks (positive) but gives b < 0 for the paper's K = 0.634;
+    # the core names K (it must be below 1/ke), so that is the key the error points at.
     path = write(tmp_path, MINIMAL + "[params.motor_r]\nke = 2.0\n")
     with pytest.raises(sf.ScenarioFileError) as info:
-        sf.build(sf.load(path), fake_api)  # type: ignore[arg-type]
-    assert str(info.value).startswith(f"{path}: params.motor_r.ke: motor.ke = 2.0: derived friction")
-    assert isinstance(info.value.__cause__, FakeConfigError)
+        sf.build(sf.load(path))
+    err = info.value
+    assert (err.path, err.key) == (str(path), "params.motor_r.K")
+    assert err.message.startswith("motor.K = 0.634: gives a negative viscous friction")
+    assert str(err) == f"{path}: params.motor_r.K: {err.message}"
+    assert isinstance(err.__cause__, ddwmr.ConfigError)
+    assert str(err.__cause__) == err.message
 
 
-def test_simulation_config_error_points_at_rate_and_cli_flag(tmp_path: Path, fake_api: SimpleNamespace) -> None:
-    path = write(tmp_path, "rate_hz = 200000\n" + MINIMAL)
-    built = sf.build(sf.load(path), fake_api)  # type: ignore[arg-type]
-    with pytest.raises(sf.ScenarioFileError, match=r"x\.toml: rate_hz: rate_hz = 200000: above"):
-        sf.make_simulation(built, "switched", fake_api)  # type: ignore[arg-type]
-    flagged = dataclasses.replace(built, overrides={"rate_hz": "--rate"})
-    with pytest.raises(sf.ScenarioFileError, match=r"rate_hz \(set by --rate\)"):
-        sf.make_simulation(flagged, "switched", fake_api)  # type: ignore[arg-type]
+# Valid for the file's 20 kHz; at 30 kHz the 4 kHz medium level is 7.5 ticks.
+LEVELS_20K = "rate_hz = 20000\nrates_hz = [10000, 4000, 10000]\n" + MINIMAL
+NOT_DIVIDING = "rates.medium_hz = 4000: does not divide the base rate into a whole number of ticks"
 
 
-def test_builtin_config_errors_stay_config_errors(fake_api: SimpleNamespace) -> None:
-    built = sf.builtin("nominal", rate_hz=200_000, api=fake_api)  # type: ignore[arg-type]
-    with pytest.raises(FakeConfigError):
-        sf.make_simulation(built, "switched", fake_api)  # type: ignore[arg-type]
+def test_simulation_config_error_points_at_rate_and_cli_flag(tmp_path: Path) -> None:
+    path = write(tmp_path, LEVELS_20K)
+    built = sf.build(sf.load(path))
+    sf.make_simulation(built, "switched")  # fine at the file's own rate
+    faster = dataclasses.replace(built, rate_hz=30_000)
+    with pytest.raises(sf.ScenarioFileError) as info:
+        sf.make_simulation(faster, "switched")
+    assert (info.value.path, info.value.key, info.value.message) == (str(path), "rates_hz[1]", NOT_DIVIDING)
+    assert isinstance(info.value.__cause__, ddwmr.ConfigError)
+    flagged = dataclasses.replace(faster, overrides={"rate_hz": "--rate"})
+    with pytest.raises(sf.ScenarioFileError) as info:
+        sf.make_simulation(flagged, "switched")
+    assert str(info.value) == f"{path}: rates_hz[1] (with rate_hz set by --rate): {NOT_DIVIDING}"
+    # A base rate the core itself rejects is blamed on the flag that set it (the CLI
+    # refuses --rate 0 on its own; library callers can still get here).
+    zero = dataclasses.replace(built, rate_hz=0, overrides={"rate_hz": "--rate"})
+    with pytest.raises(sf.ScenarioFileError) as info:
+        sf.make_simulation(zero, "switched")
+    assert str(info.value) == f"{path}: rate_hz (set by --rate): rate_hz = 0: must be positive"
+
+
+SHORT_SEGMENT = "[trajectory]\nsegments = [[0, 0.05, 0, 0.1, 0, 0], [0.05, 1, 0.1, 0.1, 0, 0]]\n"
+
+
+def test_segment_shorter_than_a_tick_is_reported_against_the_file(tmp_path: Path) -> None:
+    # 0.05 s is less than one tick at 10 Hz: only the core knows the rate and the
+    # segments together; it names the segment, which becomes the file key.
+    path = write(tmp_path, "rate_hz = 10\n" + SHORT_SEGMENT)
+    built = sf.build(sf.load(path))
+    with pytest.raises(sf.ScenarioFileError) as info:
+        sf.make_simulation(built, "switched")
+    assert (info.value.path, info.value.key) == (str(path), "trajectory.segments[0]")
+    assert str(info.value) == (
+        f"{path}: trajectory.segments[0]: trajectory.segment.duration[0] = 0.05: is shorter than one base tick"
+    )
+    assert isinstance(info.value.__cause__, ddwmr.ConfigError)
+    sf.make_simulation(dataclasses.replace(built, rate_hz=100), "switched")  # 5 ticks: fine
+
+
+def test_builtin_config_errors_stay_config_errors() -> None:
+    built = sf.builtin("nominal", rate_hz=0)
+    with pytest.raises(ddwmr.ConfigError, match=r"^rate_hz = 0: must be positive$") as info:
+        sf.make_simulation(built, "switched")
+    assert not isinstance(info.value, sf.ScenarioFileError)
+    with pytest.raises(ddwmr.ConfigError, match="scenario = 'figure-eight': must be one of nominal"):
+        sf.builtin("figure-eight")
 
 
 @pytest.mark.parametrize(
@@ -597,10 +429,12 @@ def one_error_line(capsys: pytest.CaptureFixture[str]) -> str:
         ("rate_hz = -1\n" + MINIMAL, ["rate_hz", "positive integer"]),
     ],
 )
-def test_cli_reports_file_errors_without_the_compiled_module(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str, fragments: list[str]
+def test_cli_rejects_bad_files_before_loading_the_api(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], text: str,
+    fragments: list[str],
 ) -> None:
-    # No fake_api fixture: the file must be rejected before ddwmr._ddwmr is imported.
+    # The file is validated completely before any ddwmr object is built.
+    monkeypatch.setattr(sf, "load_api", lambda: pytest.fail("the API was loaded before the file was validated"))
     path = write(tmp_path, text)
     assert cli.main(["run", str(path)]) == 2
     line = one_error_line(capsys)
@@ -644,21 +478,37 @@ def test_no_command_prints_help(capsys: pytest.CaptureFixture[str]) -> None:
     assert "reproduce" in capsys.readouterr().err
 
 
-# --------------------------------------------------------------------------- CLI pipeline (stand-in)
+# --------------------------------------------------------------------------- CLI pipeline (real module, short runs)
+
+# What `ddwmr run` writes per controller: the core's trace minus its per-block duty means.
+TRACE_KEYS = sorted(set(ddwmr.Simulation(rate_hz=10_000).run(steps=1)) - cli._CORE_DUTY_KEYS)
 
 
 def test_collector_keeps_full_rate_duty_and_aligned_decimation(monkeypatch: pytest.MonkeyPatch) -> None:
     # Small chunks force many chunk boundaries; save_every = 3 does not divide them.
     monkeypatch.setattr(cli, "CHUNK_STEPS", 35)
     sampling = cli.Sampling(total_steps=1_003, plot_every=10, save_every=3, zoom=(500, 540))
-    result = cli.simulate(FakeSimulation("switched", rate_hz=10_000), sampling)
-    full = FakeSimulation("switched", rate_hz=10_000).run(steps=1_003)
-    assert np.array_equal(result.saved["t"], full["t"][::3])  # type: ignore[index]
-    assert np.array_equal(result.plot["t"], full["t"][::10])
-    assert np.allclose(result.plot["duty_r"][:-1], 0.4)  # blocks of 10 steps, period 5
-    assert result.plot["duty_r"].size == result.plot["t"].size
-    assert np.array_equal(result.plot["zoom_u_r"], full["u_r"][500:540])
-    assert result.metrics == {**FAKE_METRICS["switched"], "samples": 1_003.0}
+
+    def sim() -> ddwmr.Simulation:
+        return ddwmr.Simulation("switched", rate_hz=10_000, metrics_from=0.0)  # metrics over the whole run
+
+    result = cli.simulate(sim(), sampling)
+    reference = sim()
+    full = reference.run(steps=1_003)
+    assert result.saved is not None and set(result.saved) == set(TRACE_KEYS)
+    for key in TRACE_KEYS:
+        assert np.array_equal(result.saved[key], full[key][::3]), key
+        assert np.array_equal(result.plot[key], full[key][::10]), key
+    u_r = full["u_r"]
+    assert 0 < u_r.mean() < 1  # it does switch in these 0.1 s
+    blocks = np.append(u_r[:1_000].reshape(-1, 10).mean(axis=1), u_r[1_000:].mean())
+    assert np.allclose(result.plot["duty_r"], blocks)  # from every step, not from the kept ones
+    # ... and the same as the core's own per-block duty of a decimated run.
+    assert np.allclose(result.plot["duty_r"], sim().run(steps=1_003, decimate=10)["duty_r"])
+    assert np.array_equal(result.plot["zoom_u_r"], u_r[500:540])
+    assert np.array_equal(result.plot["zoom_t"], full["t"][500:540])
+    assert result.metrics == mask_empty_window(reference.metrics())
+    assert result.metrics["samples"] > 0
 
 
 def test_plan_sampling_targets_plot_points() -> None:
@@ -669,29 +519,19 @@ def test_plan_sampling_targets_plot_points() -> None:
     assert cli.plan_sampling(2.0, 10_000).zoom == (10_000, 10_020)  # mid-run for short runs
 
 
-def test_cli_run_with_stand_in_writes_trace_and_plot(
-    tmp_path: Path, fake_api: SimpleNamespace, capsys: pytest.CaptureFixture[str]
-) -> None:
-    path = write(tmp_path, "seconds = 0.5\nrate_hz = 10000\n" + MINIMAL)
+def test_cli_run_writes_trace_and_plot(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = write(tmp_path, "seconds = 0.3\nrate_hz = 10000\n" + MINIMAL)
     csv, npz, fig = tmp_path / "t.csv", tmp_path / "t.npz", tmp_path / "f.png"
-    argv = [
-        "run",
-        str(path),
-        "--controller",
-        "both",
-        "--out",
-        str(csv),
-        "--decimate",
-        "10",
-        "--plot",
-        str(fig),
-    ]
+    argv = ["run", str(path), "--controller", "both", "--out", str(csv), "--decimate", "10", "--plot", str(fig)]
     assert cli.main(argv) == 0
     out = capsys.readouterr().out
     assert "position error RMS [m]" in out and "switched" in out and "average" in out
     header = csv.read_text(encoding="utf-8").splitlines()[0].split(",")
     assert header[0] == "t" and "switched.u_r" in header and "average.x" in header
-    assert np.loadtxt(csv, delimiter=",", skiprows=1).shape == (500, 1 + 2 * (len(TRACE_KEYS) - 1))
+    assert len(header) == 1 + 2 * (len(TRACE_KEYS) - 1)  # one shared t column
+    table = np.loadtxt(csv, delimiter=",", skiprows=1)
+    assert table.shape == (300, len(header))  # 3000 steps, every 10th
+    assert np.allclose(table[:, 0], np.arange(300) * 10 / 10_000)
     assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert cli.main(["run", "load-steps", "--seconds", "0.2", "--rate", "10000", "--out", str(npz)]) == 0
     with np.load(npz) as data:
@@ -699,19 +539,26 @@ def test_cli_run_with_stand_in_writes_trace_and_plot(
         assert data["t"].size == 2_000
 
 
-def test_cli_run_reports_runtime_rejections(
-    tmp_path: Path, fake_api: SimpleNamespace, capsys: pytest.CaptureFixture[str]
-) -> None:
-    path = write(tmp_path, MINIMAL)
-    assert cli.main(["run", str(path), "--rate", "200000"]) == 2
-    assert "rate_hz (set by --rate): rate_hz = 200000" in one_error_line(capsys)
-    assert cli.main(["run", "nominal", "--rate", "200000"]) == 2
-    assert one_error_line(capsys) == "ddwmr: error: rate_hz = 200000: above the 100 kHz the fake supports"
+def test_cli_run_reports_runtime_rejections(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # Level rates that the file's base rate allows, broken by --rate.
+    path = write(tmp_path, LEVELS_20K)
+    assert cli.main(["run", str(path), "--rate", "30000", "--seconds", "0.01"]) == 2
+    assert one_error_line(capsys) == f"ddwmr: error: {path}: rates_hz[1] (with rate_hz set by --rate): {NOT_DIVIDING}"
+    # A segment that --rate makes shorter than one tick.
+    short = write(tmp_path, SHORT_SEGMENT, "short.toml")
+    assert cli.main(["run", str(short), "--rate", "10"]) == 2
+    assert one_error_line(capsys) == (
+        f"ddwmr: error: {short}: trajectory.segments[0]: trajectory.segment.duration[0] = 0.05: "
+        "is shorter than one base tick"
+    )
+    # Built-ins have no file: the core's ConfigError is printed as it is, without a traceback.
+    assert cli.main(["rt", "--rate", "3000000000", "--seconds", "0.01", "--no-privileges"]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    assert err.strip().splitlines()[-1] == "ddwmr: error: rate_hz = 3000000000: is out of range"
 
 
-def test_cli_reproduce_with_stand_in(
-    tmp_path: Path, fake_api: SimpleNamespace, capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_cli_reproduce(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "rep"
     assert cli.main(["reproduce", "--seconds", "0.3", "--rate", "10000", "--out", str(out)]) == 0
     captured = capsys.readouterr()
@@ -723,33 +570,58 @@ def test_cli_reproduce_with_stand_in(
         "supply-steps.png",
     ]
     doc = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
-    assert len(doc["runs"]) == 6
-    assert all(set(FAKE_METRICS["switched"]) <= set(r["metrics"]) for r in doc["runs"])
-    assert doc["meta"]["versions"]["ddwmr"] == "0.0.0-fake"
-    assert doc["meta"]["scenarios"]["load-steps"][0] == {
-        "t": 3.0,
-        "quantity": "R",
-        "scale": 0.09,
-        "converter": "both",
-    }
+    pairs = {(r["scenario"], r["controller"]) for r in doc["runs"]}
+    assert pairs == {(s, c) for s in sf.BUILTIN_SCENARIOS for c in sf.CONTROLLERS}
+    metric_keys = set(ddwmr.Simulation(rate_hz=10_000).metrics())
+    assert all(set(r["metrics"]) == metric_keys for r in doc["runs"])
+    # 0.3 s is all before the t >= 2 s metrics window: the windowed values are null.
+    assert all(r["metrics"]["pos_err_rms"] is None for r in doc["runs"])
+    assert doc["meta"]["versions"]["ddwmr"] == ddwmr.__version__
+    assert (doc["meta"]["rate_hz"], doc["meta"]["seconds"]) == (10_000, 0.3)
+    for name in sf.BUILTIN_SCENARIOS:
+        assert doc["meta"]["scenarios"][name] == [dataclasses.asdict(e) for e in ddwmr.Scenario.builtin(name).events]
     report = (out / "report.md").read_text(encoding="utf-8")
     assert "| metric | unit | switched | average | better |" in report
     assert "![load-steps](load-steps.png)" in report
     assert "[6/6] supply-steps / average" in captured.err
-    assert "agrees only in part" in captured.out  # the fake's average wins heading_err_max
+    assert "position error RMS [m]" in captured.out
+    # Only the end error (not windowed) has values in so short a run: one comparison per scenario.
+    assert "of 3 ranked comparisons" in captured.out
 
 
-def test_runtime_knobs_reach_the_simulation(tmp_path: Path, fake_api: SimpleNamespace) -> None:
-    text = (
-        'rates_hz = [50000, 10000, 5e4]\ntd = 0.002\nomega_ref_dot = "analytic"\n'
-        + MINIMAL
-        + "[params.motor_r]\nkm = 1.1\n[gains.switched]\nhysteresis = 0\n"
-    )
+def trace_of(sim: sf.SimulationLike, steps: int = 2_000) -> Mapping[str, np.ndarray]:
+    return sim.run(steps=steps)
+
+
+def same_trace(a: Mapping[str, np.ndarray], b: Mapping[str, np.ndarray]) -> bool:
+    return a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+
+
+@pytest.mark.parametrize(
+    ("line", "options"),
+    [
+        ("rates_hz = [50000, 10000, 5e4]\n", {"rates_hz": (50_000.0, 10_000.0, 50_000.0)}),
+        ("td = 0.002\n", {"td": 0.002}),
+        ('omega_ref_dot = "analytic"\n', {"omega_ref_dot": "analytic"}),
+    ],
+)
+def test_runtime_knobs_reach_the_simulation(tmp_path: Path, line: str, options: dict[str, object]) -> None:
+    built = build_file(tmp_path, line + MINIMAL)
+    assert built.options == options
+    got = trace_of(sf.make_simulation(built, "switched"))
+    # The same as passing the knob directly, and not the same as leaving it out.
+    assert same_trace(got, trace_of(ddwmr.Simulation("switched", built.scenario, **options)))  # type: ignore[arg-type]
+    assert not same_trace(got, trace_of(ddwmr.Simulation("switched", built.scenario)))
+
+
+def test_unset_knobs_leave_the_compiled_defaults(tmp_path: Path) -> None:
+    text = MINIMAL + "[params.motor_r]\nkm = 1.1\n[gains.switched]\nhysteresis = 0\n"
     spec = sf.load(write(tmp_path, text))
-    assert spec.rates_hz == (50_000, 10_000, 50_000)
+    assert (spec.rates_hz, spec.td, spec.omega_ref_dot) == (None, None, None)
     assert spec.gains == {"switched": {"hysteresis": 0.0}}  # 0 is allowed: the paper's law
-    built = sf.build(spec, fake_api)  # type: ignore[arg-type]
-    sim = sf.make_simulation(built, "switched", fake_api)  # type: ignore[arg-type]
-    assert (sim.rates_hz, sim.td, sim.omega_ref_dot) == ((50_000.0, 10_000.0, 50_000.0), 0.002, "analytic")
-    plain = sf.make_simulation(sf.build(sf.load(write(tmp_path, MINIMAL)), fake_api), "switched", fake_api)  # type: ignore[arg-type]
-    assert (plain.rates_hz, plain.td, plain.omega_ref_dot) == (None, None, "dirty")  # compiled defaults
+    built = sf.build(spec)
+    assert built.options == {}
+    assert built.params == PAPER.replace(motor_r=PAPER.motor_r.replace(km=1.1))
+    assert built.gains == {"switched": ddwmr.SwitchedGains(hysteresis=0.0)}
+    expected = ddwmr.Simulation("switched", built.scenario, params=built.params)
+    assert same_trace(trace_of(sf.make_simulation(built, "switched")), trace_of(expected))

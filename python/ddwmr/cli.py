@@ -66,12 +66,7 @@ def _fail(message: str) -> int:
 
 
 def _is_config_error(exc: BaseException) -> bool:
-    # If the API raised, it is importable; an ImportError here means it did not.
-    try:
-        cls = getattr(sf.load_api(), "ConfigError", None)
-    except ImportError:
-        return False
-    return isinstance(cls, type) and isinstance(exc, cls)
+    return isinstance(exc, sf.load_api().ConfigError)
 
 
 # --------------------------------------------------------------------------- arguments
@@ -363,11 +358,10 @@ def _runs(name: str, results: Mapping[str, RunResult]) -> list[dict[str, Any]]:
 def cmd_reproduce(args: argparse.Namespace) -> int:
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)  # fail on a bad --out before minutes of simulation
-    api = sf.load_api()
-    built = [sf.builtin(n, plant=args.plant, rate_hz=args.rate, seconds=args.seconds, api=api)
+    built = [sf.builtin(n, plant=args.plant, rate_hz=args.rate, seconds=args.seconds)
              for n in sf.BUILTIN_SCENARIOS]
     # Construct all six simulations first, so a rejected rate fails before any run.
-    sims = [{c: sf.make_simulation(b, c, api) for c in b.controllers} for b in built]
+    sims = [{c: sf.make_simulation(b, c) for c in b.controllers} for b in built]
     runs: list[dict[str, Any]] = []
     figures: dict[str, Path] = {}
     counter = [0]
@@ -376,7 +370,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         figures[b.name] = out / f"{b.name}.png"
         _plot({c: r.plot for c, r in results.items()}, b, figures[b.name])
         runs += _runs(b.name, results)
-    meta = _meta(api, built, args.seconds if args.seconds is not None else built[0].seconds)
+    meta = _meta(sf.load_api(), built, args.seconds if args.seconds is not None else built[0].seconds)
     write_metrics_json(out / "metrics.json", runs, meta)
     write_report_md(out / "report.md", runs, meta, figures)
     _progress(f"wrote {out / 'metrics.json'} and {out / 'report.md'}")
@@ -395,26 +389,24 @@ def _from_file(args: argparse.Namespace) -> tuple[sf.ScenarioSpec, dict[str, str
     return dataclasses.replace(spec, **changes), {k: flags[k] for k in changes}
 
 
-def _resolve(args: argparse.Namespace) -> tuple[ModuleType, sf.BuiltScenario]:
-    """Scenario argument -> (api, BuiltScenario). Files are fully validated
-    before the compiled module is even imported."""
+def _resolve(args: argparse.Namespace) -> sf.BuiltScenario:
+    """Scenario argument -> BuiltScenario. Files are fully validated before
+    any ddwmr object is built."""
     text: str = args.scenario
     if text in sf.BUILTIN_SCENARIOS and not Path(text).is_file():
-        api = sf.load_api()
         controllers = sf.CONTROLLERS if args.controller == "both" else (args.controller or "switched",)
-        return api, sf.builtin(text, plant=args.plant or "coupled", rate_hz=args.rate or sf.DEFAULT_RATE_HZ,
-                               seconds=args.seconds, controllers=controllers, api=api)
+        return sf.builtin(text, plant=args.plant or "coupled", rate_hz=args.rate or sf.DEFAULT_RATE_HZ,
+                          seconds=args.seconds, controllers=controllers)
     if not (text.lower().endswith(".toml") or Path(text).is_file()):
         raise UsageError(f"unknown scenario {text!r}: expected one of "
                          f"{', '.join(sf.BUILTIN_SCENARIOS)} or a path to a .toml file")
     spec, overrides = _from_file(args)
-    api = sf.load_api()
-    return api, dataclasses.replace(sf.build(spec, api), overrides=overrides)
+    return dataclasses.replace(sf.build(spec), overrides=overrides)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    api, built = _resolve(args)
-    sims = {c: sf.make_simulation(built, c, api) for c in built.controllers}
+    built = _resolve(args)
+    sims = {c: sf.make_simulation(built, c) for c in built.controllers}
     if built.rate_hz < 10_000:
         _progress(f"warning: {built.rate_hz} Hz is below the 10-50 kHz range the controllers are meant for")
     sampling = plan_sampling(built.seconds, built.rate_hz, save_every=args.decimate if args.out else None)
@@ -431,10 +423,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 def cmd_rt(args: argparse.Namespace) -> int:
     from ddwmr import realtime  # needs the compiled module; main() reports it missing
 
-    api = sf.load_api()
     built = sf.builtin(args.scenario, plant=args.plant, rate_hz=args.rate, seconds=args.seconds,
-                       controllers=(args.controller,), api=api)
-    sim = sf.make_simulation(built, args.controller, api)
+                       controllers=(args.controller,))
+    sim = sf.make_simulation(built, args.controller)
     _progress(f"rt: {built.name} / {args.controller}: {args.seconds:g} s at {args.rate} Hz in real time, "
               f"policy {args.policy} ...")
     report = realtime.run(sim, args.rate, args.seconds, args.policy, privileges=not args.no_privileges)

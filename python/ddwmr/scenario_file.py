@@ -1,8 +1,8 @@
 """Scenario files: TOML in, validated `ScenarioSpec` out, then ddwmr objects.
 
-The schema is documented in docs/scenario-files.md. Everything here is pure Python
-and does not need the compiled module until `build()` is called, so a file can be
-checked (and this code tested) on a machine where `ddwmr._ddwmr` is not built.
+The schema is documented in docs/scenario-files.md. Parsing and validation
+(`load`, `parse`) are pure Python and create no ddwmr objects; `build()` then
+creates them from the validated spec.
 
 Validation is deliberately done *before* anything runs: a typo in the last event
 of a 16.8 s, 50 kHz scenario must not surface after the first controller finished.
@@ -514,17 +514,11 @@ class BuiltScenario:
 
 
 def load_api() -> ModuleType:
-    """The ddwmr API: the package once its __init__ re-exports the compiled
-    names, else the compiled module itself. Imported lazily so that parsing,
-    reporting and plotting work without a build."""
+    """The ddwmr package, imported lazily (at build time, not when this module is
+    imported)."""
     import ddwmr
 
-    if hasattr(ddwmr, "Simulation"):
-        return ddwmr
-    from ddwmr import _ddwmr  # type: ignore[attr-defined,unused-ignore]
-
-    compiled: ModuleType = _ddwmr
-    return compiled
+    return ddwmr
 
 
 # The core's messages start "param = value: reason" or "param[index] = value: reason",
@@ -567,12 +561,11 @@ def _config_errors(api: ModuleType, built_path: str | None, context: str,
                    overrides: Mapping[str, str] | None = None) -> Iterator[None]:
     """Re-raise the compiled module's ConfigError as a ScenarioFileError naming
     the file and key; built-in scenarios (no file) keep the ConfigError."""
-    config_error: type[BaseException] = getattr(api, "ConfigError", ValueError)
     try:
         yield
     except ScenarioFileError:
         raise
-    except config_error as exc:
+    except api.ConfigError as exc:
         if built_path is None:
             raise
         key = _refine_key(context, str(exc))
@@ -585,9 +578,9 @@ def _config_errors(api: ModuleType, built_path: str | None, context: str,
         raise ScenarioFileError(built_path, shown or None, str(exc)) from exc
 
 
-def build(spec: ScenarioSpec, api: ModuleType | None = None) -> BuiltScenario:
-    """Create the ddwmr objects for a spec. `api` is injectable for tests."""
-    api = api or load_api()
+def build(spec: ScenarioSpec) -> BuiltScenario:
+    """Create the ddwmr objects for a spec."""
+    api = load_api()
     path = spec.path
     with _config_errors(api, path, "trajectory.segments" if spec.segments != "paper" else "trajectory"):
         if spec.segments == "paper":
@@ -640,11 +633,9 @@ def _build_gains(spec: ScenarioSpec, controller: str, api: ModuleType) -> object
 
 
 def builtin(name: str, *, plant: str = "coupled", rate_hz: int = DEFAULT_RATE_HZ,
-            seconds: float | None = None, controllers: tuple[str, ...] = CONTROLLERS,
-            api: ModuleType | None = None) -> BuiltScenario:
+            seconds: float | None = None, controllers: tuple[str, ...] = CONTROLLERS) -> BuiltScenario:
     """A BuiltScenario for one of the compiled module's built-in scenarios."""
-    api = api or load_api()
-    scenario: ScenarioLike = api.Scenario.builtin(name)
+    scenario: ScenarioLike = load_api().Scenario.builtin(name)
     return BuiltScenario(
         path=None,
         scenario=scenario,
@@ -655,12 +646,10 @@ def builtin(name: str, *, plant: str = "coupled", rate_hz: int = DEFAULT_RATE_HZ
     )
 
 
-def make_simulation(
-    built: BuiltScenario, controller: str, api: ModuleType | None = None
-) -> SimulationLike:
+def make_simulation(built: BuiltScenario, controller: str) -> SimulationLike:
     """Construct one ddwmr.Simulation; a ConfigError (e.g. a rate the runtime
     rejects) is reported against the file and key where it can be inferred."""
-    api = api or load_api()
+    api = load_api()
     with _config_errors(api, built.path, "", built.overrides):
         sim: SimulationLike = api.Simulation(
             controller=controller,

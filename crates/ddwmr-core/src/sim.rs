@@ -5,7 +5,7 @@
 //! the reference robot. The [`Record`] of tick k holds the signals at t_k and the u_k chosen then.
 
 use crate::control::{Controller, ControllerConfig, ControllerKind, Measurement};
-use crate::error::{ConfigError, Reason, Result};
+use crate::error::Result;
 use crate::plant::{Plant, PlantModel};
 use crate::pose::Pose;
 use crate::scenario::{Scenario, Schedule};
@@ -107,10 +107,7 @@ impl Simulation {
         }
         let mut plant = Plant::new(cfg.plant, cfg.truth, rate, p)?;
         let dt = plant.dt();
-        let shortest = scenario.trajectory.shortest_segment();
-        if shortest < dt {
-            return Err(ConfigError::new("trajectory.segment.duration", shortest, Reason::ShorterThanTick));
-        }
+        scenario.trajectory.check_tick(dt)?;
         let schedule = Schedule::new(scenario, rate);
         for r in schedule.r_scales() {
             plant.reserve_load_scale(r);

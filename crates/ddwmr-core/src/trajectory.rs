@@ -154,9 +154,16 @@ impl Trajectory {
         self.segments().last().map_or(0.0, |s| s.t1)
     }
 
-    /// Shortest segment duration, s (checked against the base tick by the stepper).
-    pub fn shortest_segment(&self) -> f64 {
-        self.segments().iter().fold(f64::INFINITY, |m, s| m.min(s.t1 - s.t0))
+    /// Checks that every segment lasts at least one base tick `dt` (s), which lets the cursor
+    /// advance at most one segment per tick; the error names the first segment that does not.
+    pub fn check_tick(&self, dt: f64) -> Result<()> {
+        match self.segments().iter().position(|s| s.t1 - s.t0 < dt) {
+            Some(i) => {
+                let s = self.segs[i.min(MAX_SEGMENTS - 1)];
+                Err(ConfigError::at("trajectory.segment.duration", i, s.t1 - s.t0, Reason::ShorterThanTick))
+            }
+            None => Ok(()),
+        }
     }
 
     /// References at time `t` by search; for offline use. The stepper uses a [`Cursor`].

@@ -180,7 +180,10 @@ fn bad_parameters_are_rejected_by_name() {
     let mut cfg = SimConfig::default();
     cfg.controller.rate_hz = 0.5; // a tick longer than Table 1's 1 s segments
     let e = Simulation::new(cfg, &Scenario::nominal()).unwrap_err();
-    assert_eq!(e.reason, Reason::ShorterThanTick);
+    assert_eq!(
+        (e.param, e.index, e.reason),
+        ("trajectory.segment.duration", Some(0), Reason::ShorterThanTick)
+    );
 }
 
 #[test]

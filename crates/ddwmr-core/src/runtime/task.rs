@@ -17,7 +17,7 @@ use super::executor::{Task, TickInfo};
 use super::io::{Actuators, Command, Sensors};
 use super::watchdog::{Verdict, Watchdog};
 use crate::control::{Controller, ControllerConfig, ControllerKind, Measurement, Signals};
-use crate::error::{positive, ConfigError, Reason, Result};
+use crate::error::{positive, Result};
 use crate::pose::{Pose, Trig};
 use crate::trajectory::{ReferenceRobot, Trajectory};
 
@@ -84,10 +84,7 @@ impl<IO: Sensors + Actuators> ControlTask<IO> {
     pub fn new(cfg: &ControllerConfig, trajectory: &Trajectory, watchdog: Watchdog, io: IO) -> Result<Self> {
         let ctrl = Controller::new(cfg)?;
         let dt = 1.0 / positive("rate_hz", cfg.rate_hz)?;
-        let shortest = trajectory.shortest_segment();
-        if shortest < dt {
-            return Err(ConfigError::new("trajectory.segment.duration", shortest, Reason::ShorterThanTick));
-        }
+        trajectory.check_tick(dt)?;
         Ok(Self {
             ctrl,
             trajectory: *trajectory,
