@@ -1,4 +1,5 @@
-"""Prints the README's summary table from a `ddwmr reproduce` metrics.json.
+"""Prints the README's summary table from a `ddwmr reproduce` metrics.json (ensemble medians
+when the file has an ensemble, else the single run's values).
 
     ddwmr reproduce --out /tmp/r && python scripts/readme_table.py /tmp/r/metrics.json
 """
@@ -18,7 +19,7 @@ def main(path: str) -> int:
     print("| scenario | controller | pos RMS | pos max | heading max | ω RMS r/l | v RMS r/l | f_sw r/l [Hz] |")
     print("|---|---|---|---|---|---|---|---|")
     for r in runs:
-        m = r["metrics"]
+        m = {k: v["median"] for k, v in r["ensemble"].items()} if "ensemble" in r else r["metrics"]
         print(
             f"| {r['scenario']} | {r['controller']} | {fmt(m['pos_err_rms'])} | {fmt(m['pos_err_max'])} "
             f"| {fmt(m['heading_err_max'])} | {fmt(m['omega_err_rms_r'])} / {fmt(m['omega_err_rms_l'])} "

@@ -68,7 +68,7 @@ def assert_one_error_line(proc: subprocess.CompletedProcess[str], *fragments: st
 
 def test_reproduce_short(tmp_path: Path) -> None:
     out = tmp_path / "rep"
-    proc = ddwmr("reproduce", "--seconds", "2", "--rate", "10000", "--out", str(out))
+    proc = ddwmr("reproduce", "--ensemble", "2", "--seconds", "2", "--rate", "10000", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
     for name in ("nominal", "load-steps", "supply-steps"):
         data = (out / f"{name}.png").read_bytes()
@@ -80,14 +80,35 @@ def test_reproduce_short(tmp_path: Path) -> None:
         assert METRIC_KEYS <= set(run["metrics"])  # plus "samples" (count in the metrics window)
         # A 2 s run has no samples in the t >= 2 s window: values may be null, never NaN text.
         assert all(v is None or isinstance(v, int | float) for v in run["metrics"].values())
+        # Every run has the ensemble block; the end error (not windowed) has a real range.
+        assert set(run["ensemble"]) == METRIC_KEYS
+        end = run["ensemble"]["pos_err_end"]
+        assert set(end) == {"median", "min", "max"} and end["min"] <= end["median"] <= end["max"]
+        assert run["ensemble"]["pos_err_rms"] == {"median": None, "min": None, "max": None}
     assert doc["meta"]["rate_hz"] == 10_000
+    assert (doc["meta"]["ensemble_size"], doc["meta"]["ensemble_offsets_m"]) == (2, [0.0, 1e-9])
     assert isinstance(doc["meta"]["versions"]["ddwmr"], str) and doc["meta"]["versions"]["ddwmr"]
     report = (out / "report.md").read_text(encoding="utf-8")
     assert "| metric | unit | switched | average | better |" in report
     assert "## Scenario: load-steps" in report
     assert "## Against the paper" in report
+    assert "only if its whole min–max range lies below the other's whole range" in report
+    assert "k·1e-9 m" in report and "(0, 1e-09 m)" in report
     assert "position error RMS [m]" in proc.stdout
-    assert "[6/6]" in proc.stderr
+    assert proc.stdout.startswith("Values are medians of 2 runs")
+    assert "[6/6]" in proc.stderr and "x 2 initial poses" in proc.stderr
+
+    # The k = 0 run is the single run: same metrics and figures as --ensemble 1, which
+    # writes no ensemble block at all.
+    single = tmp_path / "single"
+    proc1 = ddwmr("reproduce", "--ensemble", "1", "--seconds", "2", "--rate", "10000", "--out", str(single))
+    assert proc1.returncode == 0, proc1.stderr
+    doc1 = json.loads((single / "metrics.json").read_text(encoding="utf-8"))
+    assert [r["metrics"] for r in doc1["runs"]] == [r["metrics"] for r in doc["runs"]]
+    assert all("ensemble" not in r for r in doc1["runs"])
+    assert "ensemble_size" not in doc1["meta"]
+    assert "whole min–max range" not in (single / "report.md").read_text(encoding="utf-8")
+    assert (single / "nominal.png").read_bytes() == (out / "nominal.png").read_bytes()
 
 
 def test_run_builtin_writes_trace_and_plot(tmp_path: Path) -> None:
@@ -204,6 +225,8 @@ def test_runtime_knobs_are_accepted(tmp_path: Path) -> None:
         ["run", "no-such-scenario"],
         ["run", "missing.toml"],
         ["reproduce", "--plant", "ideal"],
+        ["reproduce", "--ensemble", "0"],
+        ["reproduce", "--ensemble", "two"],
     ],
 )
 def test_bad_arguments_exit_2_with_one_line(args: list[str], tmp_path: Path) -> None:

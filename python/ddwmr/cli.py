@@ -7,6 +7,10 @@ traceback. Scenario files are validated completely before anything runs.
 Simulations are stepped in chunks at the full base rate so that the plotted
 trace can be decimated to ~20 000 points while the duty cycle of u and a short
 raw-u window are still computed from every step (see `simulate`).
+
+`ddwmr reproduce` runs each (controller, scenario) as an ensemble of start poses
+(see ENSEMBLE_STEP_M): the k = 0 run is the one plotted and the only one that
+keeps a trace; the others are stepped in one call for their metrics alone.
 """
 
 from __future__ import annotations
@@ -27,7 +31,7 @@ from typing import Any, NoReturn
 import numpy as np
 
 from ddwmr import scenario_file as sf
-from ddwmr.report import mask_empty_window, summary_table, write_metrics_json, write_report_md
+from ddwmr.report import ensemble_summary, mask_empty_window, summary_table, write_metrics_json, write_report_md
 
 __all__ = ["RunResult", "Sampling", "build_parser", "main", "plan_sampling", "simulate"]
 
@@ -40,6 +44,14 @@ METRICS_FROM_S = 2.0  # DESIGN §7: metrics over t >= 2 s
 RT_RATE_HZ = 10_000  # `ddwmr rt` defaults: 2 s at 10 kHz
 RT_SECONDS = 2.0
 RT_POLICIES = ("skip", "catch-up", "fault")  # == ddwmr.realtime.POLICIES (not imported: needs the build)
+# `reproduce --ensemble N`: run k = 0..N-1 starts with the initial x moved by k * ENSEMBLE_STEP_M.
+# Both closed loops are switched systems, chaotic at the ripple level: a 1e-12 m change of the start
+# changes which tick each switch flips on and the DESIGN §7 metrics by up to 2x (5x for the average
+# hierarchy's heading max; benches/python/sensitivity.py). 1 nm is far below any physical tolerance
+# of the robot (its tracking errors are ~0.1-1 mm), so the offset changes nothing physical; it only
+# decorrelates the switching, and the ensemble's spread shows how much of a metric is that noise.
+ENSEMBLE_DEFAULT = 5
+ENSEMBLE_STEP_M = 1e-9
 SAVE_SUFFIXES = (".npz", ".csv")
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
 
@@ -127,6 +139,12 @@ def build_parser() -> argparse.ArgumentParser:
                          "controllers on nominal, load-steps (Table 2) and supply-steps (Table 3).")
     rep.add_argument("--out", type=Path, default=Path("ddwmr-reproduce"), metavar="DIR",
                      help="output folder (default: ./ddwmr-reproduce)")
+    rep.add_argument("--ensemble", type=_positive_int, default=ENSEMBLE_DEFAULT, metavar="N",
+                     help=f"runs per controller and scenario, the k-th starting k*{ENSEMBLE_STEP_M:g} m "
+                          "further along x (far below any physical tolerance; it only decorrelates the "
+                          "switching, whose chaos moves single-run metrics by up to 2x). Report medians "
+                          "and min-max ranges; 'better' only when the ranges are apart "
+                          f"(default: {ENSEMBLE_DEFAULT}; 1: a single run, no ensemble)")
     _common_options(rep, defaults=True)
     rep.set_defaults(func=cmd_reproduce)
 
@@ -293,6 +311,51 @@ def _run_all(built: sf.BuiltScenario, sims: Mapping[str, sf.SimulationLike], sam
     return results
 
 
+def ensemble_offsets(n: int) -> list[float]:
+    """Initial x offsets of an n-run ensemble: k * ENSEMBLE_STEP_M for k = 0..n-1, rounded
+    to the double nearest the decimal value (3e-09, not 3.0000000000000004e-09)."""
+    return [round(k * ENSEMBLE_STEP_M, 15) for k in range(n)]
+
+
+def _shifted(built: sf.BuiltScenario, dx: float) -> sf.BuiltScenario:
+    x, y, phi = built.initial_pose
+    return dataclasses.replace(built, initial_pose=(x + dx, y, phi))
+
+
+def _metrics_only(sim: sf.SimulationLike, steps: int) -> dict[str, float]:
+    """Step `sim` through `steps` in one call keeping a single record (no trace),
+    then read the full-rate metrics."""
+    sim.run(steps=steps, decimate=steps)
+    return mask_empty_window(sim.metrics())
+
+
+# (controller, the full k = 0 run, the metrics of every ensemble member with k = 0 first)
+EnsembleResult = tuple[str, RunResult, list[dict[str, float]]]
+
+
+def _run_ensembles(built: sf.BuiltScenario, sims: Mapping[str, sf.SimulationLike], sampling: Sampling,
+                   offsets: Sequence[float], counter: list[int], total: int) -> list[EnsembleResult]:
+    """Per controller: the k = 0 run in full (`sims`, for the figure) and the metrics of
+    every ensemble member, k = 0 first. With one offset this is exactly `_run_all`."""
+    if len(offsets) == 1:
+        return [(c, r, [r.metrics]) for c, r in _run_all(built, sims, sampling, counter, total).items()]
+    out: list[EnsembleResult] = []
+    for controller, sim in sims.items():
+        counter[0] += 1
+        tag = f"[{counter[0]}/{total}] {built.name} / {controller}"
+        _progress(f"{tag}: {sampling.total_steps / built.rate_hz:g} s at {built.rate_hz} Hz "
+                  f"({sampling.total_steps} steps) x {len(offsets)} initial poses ...")
+        started = time.perf_counter()
+        first = simulate(sim, sampling)
+        members = [first.metrics]
+        for dx in offsets[1:]:
+            member = sf.make_simulation(_shifted(built, dx), controller)
+            members.append(_metrics_only(member, sampling.total_steps))
+        _progress(f"{tag}: done in {time.perf_counter() - started:.1f} s")
+        out.append((controller, first, members))
+    return out
+
+
 # --------------------------------------------------------------------------- outputs
 
 
@@ -352,6 +415,17 @@ def _runs(name: str, results: Mapping[str, RunResult]) -> list[dict[str, Any]]:
     return [{"scenario": name, "controller": c, "metrics": r.metrics} for c, r in results.items()]
 
 
+def _ensemble_runs(name: str, results: Sequence[EnsembleResult]) -> list[dict[str, Any]]:
+    """Run dicts with the k = 0 metrics and, for more than one member, the ensemble block."""
+    runs = []
+    for controller, first, members in results:
+        run: dict[str, Any] = {"scenario": name, "controller": controller, "metrics": first.metrics}
+        if len(members) > 1:
+            run["ensemble"] = ensemble_summary(members)
+        runs.append(run)
+    return runs
+
+
 # --------------------------------------------------------------------------- commands
 
 
@@ -360,21 +434,25 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)  # fail on a bad --out before minutes of simulation
     built = [sf.builtin(n, plant=args.plant, rate_hz=args.rate, seconds=args.seconds)
              for n in sf.BUILTIN_SCENARIOS]
-    # Construct all six simulations first, so a rejected rate fails before any run.
+    # Construct all six k = 0 simulations first, so a rejected rate fails before any run
+    # (the other ensemble members differ only in the start pose).
     sims = [{c: sf.make_simulation(b, c) for c in b.controllers} for b in built]
+    offsets = ensemble_offsets(args.ensemble)
     runs: list[dict[str, Any]] = []
     figures: dict[str, Path] = {}
     counter = [0]
     for b, per_ctrl in zip(built, sims, strict=True):
-        results = _run_all(b, per_ctrl, plan_sampling(b.seconds, b.rate_hz), counter, 6)
+        results = _run_ensembles(b, per_ctrl, plan_sampling(b.seconds, b.rate_hz), offsets, counter, 6)
         figures[b.name] = out / f"{b.name}.png"
-        _plot({c: r.plot for c, r in results.items()}, b, figures[b.name])
-        runs += _runs(b.name, results)
+        _plot({c: r.plot for c, r, _ in results}, b, figures[b.name])
+        runs += _ensemble_runs(b.name, results)
     meta = _meta(sf.load_api(), built, args.seconds if args.seconds is not None else built[0].seconds)
+    if len(offsets) > 1:  # --ensemble 1 writes exactly the single-run files
+        meta.update(ensemble_size=len(offsets), ensemble_offsets_m=offsets)
     write_metrics_json(out / "metrics.json", runs, meta)
     write_report_md(out / "report.md", runs, meta, figures)
     _progress(f"wrote {out / 'metrics.json'} and {out / 'report.md'}")
-    sys.stdout.write(summary_table(runs))
+    sys.stdout.write(summary_table(runs, meta))
     return 0
 
 

@@ -1,7 +1,10 @@
 """metrics.json, report.md and the terminal summary for switched-vs-average runs.
 
 A *run* is a plain dict ``{"scenario": str, "controller": str, "metrics": {key: float}}``
-with the metric keys of ``ddwmr.Simulation.metrics()`` (DESIGN §7). Nothing here
+with the metric keys of ``ddwmr.Simulation.metrics()`` (DESIGN §7), optionally with
+``"ensemble": {key: {"median", "min", "max"}}`` over several runs of the same pair from
+slightly different initial poses (see `ensemble_summary`). Without an ensemble a value is
+its own range, and every rule below reduces to the single-run one (`compare`). Nothing here
 needs the compiled module, so the comparison logic is testable on hand-made numbers.
 """
 
@@ -12,7 +15,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 __all__ = [
     "METRICS",
@@ -20,7 +23,10 @@ __all__ = [
     "mask_empty_window",
     "SIMILAR_REL",
     "MetricInfo",
+    "Spread",
     "compare",
+    "compare_ranges",
+    "ensemble_summary",
     "paper_verdict",
     "summary_table",
     "write_metrics_json",
@@ -95,6 +101,74 @@ def compare(switched: float | None, average: float | None) -> str:
     return "switched" if switched < average else "average"
 
 
+class Spread(NamedTuple):
+    """A metric over an ensemble: median and min-max range (all equal for a single run)."""
+
+    median: float
+    lo: float
+    hi: float
+
+
+def ensemble_summary(members: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, float]]:
+    """{metric: {"median", "min", "max"}} over the members' metrics (DESIGN §7 keys that
+    the members have). NaN for all three when any member has no value: a range that
+    leaves a member out would not be the whole range."""
+    out: dict[str, dict[str, float]] = {}
+    for info in METRICS:
+        if not any(info.key in m for m in members):
+            continue
+        values = [_value(m, info.key) for m in members]
+        finite = sorted(v for v in values if v is not None)
+        if not finite or len(finite) < len(values):
+            out[info.key] = {"median": math.nan, "min": math.nan, "max": math.nan}
+            continue
+        mid = len(finite) // 2
+        median = finite[mid] if len(finite) % 2 else 0.5 * (finite[mid - 1] + finite[mid])
+        out[info.key] = {"median": median, "min": finite[0], "max": finite[-1]}
+    return out
+
+
+def _has_ensemble(run: Mapping[str, Any]) -> bool:
+    return bool(run.get("ensemble"))
+
+
+def _spread(run: Mapping[str, Any], key: str) -> Spread | None:
+    """The run's ensemble statistics for `key`, else its single value as a zero-width
+    range; None when there is no finite value."""
+    stats = (run.get("ensemble") or {}).get(key)
+    if stats is not None:
+        median, lo, hi = (_value(stats, k) for k in ("median", "min", "max"))
+        return None if median is None or lo is None or hi is None else Spread(median, lo, hi)
+    value = _value(run.get("metrics", {}), key)
+    return None if value is None else Spread(value, value, value)
+
+
+def _median(run: Mapping[str, Any], key: str) -> float | None:
+    spread = _spread(run, key)
+    return None if spread is None else spread.median
+
+
+def compare_ranges(switched: Spread | None, average: Spread | None) -> str:
+    """'switched' | 'average' | 'similar' | 'overlapping' | 'n/a' for a lower-is-better
+    metric measured over an ensemble.
+
+    'similar' when the medians are within SIMILAR_REL (as `compare`); otherwise a
+    controller is better only if its whole range lies below the other's whole range;
+    if the ranges overlap the ensemble does not decide ('overlapping'). Similarity is
+    tested first so that 'similar' keeps its single-run meaning and, for zero-width
+    ranges (one run), the result is exactly `compare` of the two values.
+    """
+    if switched is None or average is None:
+        return "n/a"
+    if compare(switched.median, average.median) == "similar":
+        return "similar"
+    if switched.hi < average.lo:
+        return "switched"
+    if average.hi < switched.lo:
+        return "average"
+    return "overlapping"
+
+
 def _ordered_scenarios(runs: Sequence[Mapping[str, Any]]) -> list[str]:
     names = list(dict.fromkeys(str(r["scenario"]) for r in runs))
     known = [n for n in _SCENARIO_ORDER if n in names]
@@ -108,37 +182,45 @@ def _ordered_controllers(runs: Sequence[Mapping[str, Any]]) -> list[str]:
 
 
 def _by_scenario(runs: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, Mapping[str, Any]]]:
-    """{scenario: {controller: metrics}}; a later run of the same pair wins."""
+    """{scenario: {controller: run}}; a later run of the same pair wins."""
     table: dict[str, dict[str, Mapping[str, Any]]] = {}
     for run in runs:
-        table.setdefault(str(run["scenario"]), {})[str(run["controller"])] = run["metrics"]
+        table.setdefault(str(run["scenario"]), {})[str(run["controller"])] = run
     return table
+
+
+def _ranged(runs: Sequence[Mapping[str, Any]]) -> bool:
+    """True when the runs carry ensemble statistics (the range rule is then in force)."""
+    return any(_has_ensemble(r) for r in runs)
 
 
 def _verdicts(per_ctrl: Mapping[str, Mapping[str, Any]]) -> dict[str, str]:
     """Verdict per ranked metric for one scenario ('n/a' without both controllers)."""
     sw = per_ctrl.get("switched", {})
     av = per_ctrl.get("average", {})
-    return {m.key: compare(_value(sw, m.key), _value(av, m.key)) for m in METRICS if m.ranked}
+    return {m.key: compare_ranges(_spread(sw, m.key), _spread(av, m.key)) for m in METRICS if m.ranked}
 
 
 @dataclass(frozen=True)
 class Verdict:
     """Outcome of setting all runs against the paper's claim."""
 
-    compared: int
+    compared: int  # ranked comparisons with values on both sides, overlapping ones included
     switched_better: int
     similar: int
     average_better: list[tuple[str, str]]  # (scenario, metric key)
+    overlapping: int = 0  # ensemble ranges overlap: counted neither as better nor as worse
+    ranged: bool = False  # the runs carried ensembles, so "better" means separated ranges
 
     @property
     def agrees(self) -> bool:
-        return self.compared > 0 and not self.average_better
+        """Every comparison decided, none for the average controller."""
+        return self.compared > 0 and not self.average_better and not self.overlapping
 
 
 def paper_verdict(runs: Sequence[Mapping[str, Any]]) -> Verdict:
     """Count ranked comparisons over every scenario that has both controllers."""
-    counts = {"switched": 0, "similar": 0}
+    counts = {"switched": 0, "similar": 0, "overlapping": 0}
     worse: list[tuple[str, str]] = []
     table = _by_scenario(runs)
     for scenario in _ordered_scenarios(runs):
@@ -147,8 +229,8 @@ def paper_verdict(runs: Sequence[Mapping[str, Any]]) -> Verdict:
                 worse.append((scenario, key))
             elif verdict in counts:
                 counts[verdict] += 1
-    compared = counts["switched"] + counts["similar"] + len(worse)
-    return Verdict(compared, counts["switched"], counts["similar"], worse)
+    compared = sum(counts.values()) + len(worse)
+    return Verdict(compared, counts["switched"], counts["similar"], worse, counts["overlapping"], _ranged(runs))
 
 
 # --------------------------------------------------------------------------- formatting
@@ -160,6 +242,27 @@ def _fmt(value: float | None, unit: str) -> str:
     if unit == "Hz":
         return f"{value:,.0f}"
     return f"{value:.4g}"
+
+
+def _fmt_short(value: float, unit: str) -> str:
+    """Two significant figures (more would be noise), e.g. 4.3e-4; Hz as whole numbers."""
+    if unit == "Hz":
+        return f"{value:,.0f}"
+    if value == 0:
+        return "0"
+    mantissa, exponent = f"{value:.1e}".split("e")
+    return f"{mantissa}e{int(exponent)}"
+
+
+def _fmt_cell(run: Mapping[str, Any], info: MetricInfo) -> str:
+    """A report.md cell: the value, or for an ensemble `median (min–max)`."""
+    spread = _spread(run, info.key)
+    if spread is None:
+        return "n/a"
+    if not _has_ensemble(run):
+        return _fmt(spread.median, info.unit)
+    lo, hi = _fmt_short(spread.lo, info.unit), _fmt_short(spread.hi, info.unit)
+    return f"{_fmt_short(spread.median, info.unit)} ({lo}–{hi})"
 
 
 def _better_cell(info: MetricInfo, verdict: str | None) -> str:
@@ -180,23 +283,28 @@ def scenario_statement(scenario: str, per_ctrl: Mapping[str, Mapping[str, Any]])
     if not all(c in per_ctrl for c in _PAIR):
         return f"On {scenario}, only {', '.join(per_ctrl)} was run, so nothing is compared."
     verdicts = _verdicts(per_ctrl)
-    outcomes = ("switched", "average", "similar", "n/a")
+    ranged = _ranged(list(per_ctrl.values()))
+    outcomes = ("switched", "average", "similar", "overlapping", "n/a")
     groups = {v: [k for k, vv in verdicts.items() if vv == v] for v in outcomes}
+    better = " (ranges apart)" if ranged else ""
     parts = []
     if groups["switched"]:
-        parts.append(f"the switched controller tracked better on {_labels(groups['switched'])}")
+        parts.append(f"the switched controller tracked better{better} on {_labels(groups['switched'])}")
     if groups["average"]:
-        parts.append(f"the average controller tracked better on {_labels(groups['average'])}")
+        parts.append(f"the average controller tracked better{better} on {_labels(groups['average'])}")
     if groups["similar"]:
-        parts.append(f"the two were similar (within 10 %) on {_labels(groups['similar'])}")
+        within = "medians within 10 %" if ranged else "within 10 %"
+        parts.append(f"the two were similar ({within}) on {_labels(groups['similar'])}")
+    if groups["overlapping"]:
+        parts.append(f"the ranges overlapped, so the ensemble does not decide, on {_labels(groups['overlapping'])}")
     if groups["n/a"]:
         parts.append(f"{_labels(groups['n/a'])} could not be compared (no value)")
     text = f"On {scenario}, " + "; ".join(parts) + "."
     sw, av = per_ctrl["switched"], per_ctrl["average"]
     freq = (
-        f" Switching frequency (reported, not ranked): switched "
-        f"{_fmt(_value(sw, 'switch_freq_r'), 'Hz')} / {_fmt(_value(sw, 'switch_freq_l'), 'Hz')} Hz, "
-        f"average {_fmt(_value(av, 'switch_freq_r'), 'Hz')} / {_fmt(_value(av, 'switch_freq_l'), 'Hz')} Hz "
+        f" Switching frequency (reported, not ranked{'; medians' if ranged else ''}): switched "
+        f"{_fmt(_median(sw, 'switch_freq_r'), 'Hz')} / {_fmt(_median(sw, 'switch_freq_l'), 'Hz')} Hz, "
+        f"average {_fmt(_median(av, 'switch_freq_r'), 'Hz')} / {_fmt(_median(av, 'switch_freq_l'), 'Hz')} Hz "
         f"(right / left)."
     )
     return text + freq
@@ -227,18 +335,32 @@ def verdict_sentence(verdict: Verdict) -> str:
     )
     if verdict.compared == 0:
         return f"No scenario has values for both controllers, so {claim} could not be checked."
-    tally = (
-        f"of {verdict.compared} ranked comparisons, the switched controller was better on "
-        f"{verdict.switched_better}, similar (within 10 %) on {verdict.similar} and worse on "
-        f"{len(verdict.average_better)}"
-    )
+    worse = len(verdict.average_better)
+    if verdict.ranged:
+        tally = (
+            f"of {verdict.compared} ranked comparisons, the switched controller was better (ranges "
+            f"apart) on {verdict.switched_better}, similar (medians within 10 %) on {verdict.similar}, "
+            f"worse (ranges apart) on {worse} and undecided (ranges overlap) on {verdict.overlapping}"
+        )
+        by = "with its whole range below the switched controller's"
+    else:
+        tally = (
+            f"of {verdict.compared} ranked comparisons, the switched controller was better on "
+            f"{verdict.switched_better}, similar (within 10 %) on {verdict.similar} and worse on {worse}"
+        )
+        by = "by more than 10 %"
     if verdict.agrees:
         return f"The simulation agrees with {claim}: {tally}."
+    if not worse:
+        return (
+            f"The simulation does not contradict {claim}, but does not confirm it everywhere either: "
+            f"{tally}; the undecided comparisons could go either way."
+        )
     # Say plainly when the claim fails on most comparisons, not just "not fully".
-    judgement = "does not agree" if 2 * len(verdict.average_better) > verdict.compared else "agrees only in part"
+    judgement = "does not agree" if 2 * worse > verdict.compared else "agrees only in part"
     return (
         f"The simulation {judgement} with {claim}: {tally}. The average controller was better "
-        f"by more than 10 % on {_worse_by_scenario(verdict.average_better)}."
+        f"{by} on {_worse_by_scenario(verdict.average_better)}."
     )
 
 
@@ -247,18 +369,24 @@ def _md_table(per_ctrl: Mapping[str, Mapping[str, Any]], controllers: Sequence[s
     head = ["metric", "unit", *controllers, "better"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for info in METRICS:
-        cells = [_fmt(_value(per_ctrl.get(c, {}), info.key), info.unit) for c in controllers]
+        cells = [_fmt_cell(per_ctrl.get(c, {}), info) for c in controllers]
         better = _better_cell(info, verdicts.get(info.key))
         lines.append("| " + " | ".join([info.label, info.unit, *cells, better]) + " |")
     return lines
 
 
-def summary_table(runs: Sequence[Mapping[str, Any]]) -> str:
-    """Fixed-width text table per scenario for the terminal."""
+def summary_table(runs: Sequence[Mapping[str, Any]], meta: Mapping[str, Any] | None = None) -> str:
+    """Fixed-width text table per scenario for the terminal; for ensembles the values
+    are medians (the ranges are in report.md)."""
     controllers = _ordered_controllers(runs)
     table = _by_scenario(runs)
     width = max(len(m.label) + len(m.unit) + 3 for m in METRICS)
     out: list[str] = []
+    if _ranged(runs):
+        size = (meta or {}).get("ensemble_size")
+        of = f" of {size} runs" if size else ""
+        out += [f"Values are medians{of} per controller and scenario; 'better' needs the min-max "
+                "ranges apart (see report.md).", ""]
     for scenario in _ordered_scenarios(runs):
         per_ctrl = table[scenario]
         verdicts = _verdicts(per_ctrl)
@@ -269,7 +397,7 @@ def summary_table(runs: Sequence[Mapping[str, Any]]) -> str:
         out.append(header.rstrip())
         for info in METRICS:
             name = f"{info.label} [{info.unit}]"
-            values = (_fmt(_value(per_ctrl.get(c, {}), info.key), info.unit) for c in controllers)
+            values = (_fmt(_median(per_ctrl.get(c, {}), info.key), info.unit) for c in controllers)
             cells = "".join(f"{v:>14}" for v in values)
             better = _better_cell(info, verdicts.get(info.key)) if ranked else ""
             out.append(f"  {name:<{width}}{cells}  {better}".rstrip())
@@ -296,15 +424,17 @@ def _json_safe(value: object) -> object:
 
 
 def write_metrics_json(path: str | Path, runs: Sequence[Mapping[str, Any]], meta: Mapping[str, Any]) -> None:
-    """metrics.json: {"meta", "units", "runs": [{scenario, controller, metrics}]}."""
-    doc = {
-        "meta": dict(meta),
-        "units": {m.key: m.unit for m in METRICS},
-        "runs": [
-            {"scenario": r["scenario"], "controller": r["controller"], "metrics": dict(r["metrics"])}
-            for r in runs
-        ],
-    }
+    """metrics.json: {"meta", "units", "runs": [{scenario, controller, metrics[, ensemble]}]}.
+
+    `ensemble` ({metric: {"median", "min", "max"}}) is written for runs that have one."""
+
+    def entry(r: Mapping[str, Any]) -> dict[str, Any]:
+        out = {"scenario": r["scenario"], "controller": r["controller"], "metrics": dict(r["metrics"])}
+        if _has_ensemble(r):
+            out["ensemble"] = {k: dict(v) for k, v in r["ensemble"].items()}
+        return out
+
+    doc = {"meta": dict(meta), "units": {m.key: m.unit for m in METRICS}, "runs": [entry(r) for r in runs]}
     text = json.dumps(_json_safe(doc), indent=2, allow_nan=False)
     Path(path).write_text(text + "\n", encoding="utf-8")
 
@@ -344,11 +474,41 @@ def _what_was_run(meta: Mapping[str, Any], runs: Sequence[Mapping[str, Any]]) ->
             f"date {meta.get('date', 'n/a')}."
         ),
     ]
+    if _ranged(runs):
+        lines.append(_ensemble_bullet(meta))
     scenarios = meta.get("scenarios", {})
     for name in _ordered_scenarios(runs):
         if name in scenarios:
             lines.append(f"- Scenario {name}: {_describe_events(scenarios[name])}.")
     return lines
+
+
+def _ensemble_bullet(meta: Mapping[str, Any]) -> str:
+    size = meta.get("ensemble_size")
+    offsets = [float(x) for x in meta.get("ensemble_offsets_m") or []]
+    times = f"{size} times" if size else "several times"
+    shown = ", ".join(f"{x:g}" for x in offsets)
+    where = f" ({shown} m)" if offsets else ""
+    return (
+        f"- Ensemble: each controller was run on each scenario {times}, the initial x position offset "
+        f"by k·1e-9 m for k = 0, 1, ...{where}. Both loops are switched systems, chaotic at the ripple "
+        "level: moving the start by 1e-12 m already moves these metrics by up to 2× (5× for the average "
+        "hierarchy's heading maximum; `python benches/python/sensitivity.py`), so one run's digits are "
+        "partly noise. A nanometre is far below any physical tolerance of the robot; the offset changes "
+        "nothing a real system could tell apart and only decorrelates the switching. Tables show the "
+        "median and, in brackets, the min–max over the ensemble; figures show the k = 0 run; "
+        "metrics.json holds the k = 0 metrics and the ensemble statistics."
+    )
+
+
+_SINGLE_RULE = "Lower is better for every error; 'similar' means within 10 % of the larger value."
+_RANGE_RULE = (
+    "Lower is better for every error. The rule respects the ensemble's spread: 'similar' means the "
+    "medians are within 10 % of the larger median; otherwise a controller is 'better' only if its whole "
+    "min–max range lies below the other's whole range (the ranges do not overlap), and 'overlapping' "
+    "means they overlap, so the ensemble does not decide: such a comparison is counted neither as "
+    "better nor as worse."
+)
 
 
 def write_report_md(
@@ -380,8 +540,8 @@ def write_report_md(
         verdict_sentence(paper_verdict(runs)),
         "",
         (
-            "Lower is better for every error; 'similar' means within 10 % of the larger "
-            "value. This is a simulation of an ideal plant with assumed motor parameters "
+            (_RANGE_RULE if _ranged(runs) else _SINGLE_RULE)
+            + " This is a simulation of an ideal plant with assumed motor parameters "
             "(DESIGN §2), not the paper's prototype: it tests the control laws, not the "
             "hardware. Each controller runs with its own gains from the paper (§3.2), so a "
             "difference reflects the low-level law and the tuning together. The paper's "
