@@ -417,6 +417,18 @@ def _result(n: int, dt: float, out: tuple[float, ...], u_r: list[float], u_l: li
     )
 
 
+def _prepare(seconds: float, rate_hz: float, scenario: str | ScenarioLike) -> tuple[float, int, Any, Any]:
+    """Shared set-up of the plain and the numba loop: dt, tick count, segments, event schedule."""
+    if not (rate_hz > 0.0 and math.isfinite(rate_hz)):
+        raise ValueError(f"rate_hz = {rate_hz}: must be positive and finite")
+    dt = 1.0 / rate_hz
+    n = tick_at(seconds, rate_hz)
+    if n < 1:
+        raise ValueError(f"seconds = {seconds}: must cover at least one tick")
+    segs, events = scenario_parts(scenario)
+    return dt, n, segs, schedule(events, rate_hz, dt)
+
+
 def run_baseline(
     seconds: float,
     rate_hz: float,
@@ -427,14 +439,7 @@ def run_baseline(
     """The switched closed loop over ``seconds`` (rounded to whole ticks) at ``rate_hz``, on a
     built-in scenario name or a ``ddwmr.Scenario``-like object (its trajectory and R/E events),
     with the robot starting at rest at ``initial_pose`` (x, y, φ)."""
-    if not (rate_hz > 0.0 and math.isfinite(rate_hz)):
-        raise ValueError(f"rate_hz = {rate_hz}: must be positive and finite")
-    dt = 1.0 / rate_hz
-    n = tick_at(seconds, rate_hz)
-    if n < 1:
-        raise ValueError(f"seconds = {seconds}: must cover at least one tick")
-    segs, events = scenario_parts(scenario)
-    tables, ticks, ids, volts, init = schedule(events, rate_hz, dt)
+    dt, n, segs, (tables, ticks, ids, volts, init) = _prepare(seconds, rate_hz, scenario)
     u_r = [0.0] * n
     u_l = [0.0] * n
     pose0 = (float(initial_pose[0]), float(initial_pose[1]), float(initial_pose[2]))
@@ -470,12 +475,7 @@ def run_numba(
         import numba
 
         _NUMBA_LOOP = numba.njit(cache=False)(closed_loop)
-    dt = 1.0 / rate_hz
-    n = tick_at(seconds, rate_hz)
-    if n < 1:
-        raise ValueError(f"seconds = {seconds}: must cover at least one tick")
-    segs, events = scenario_parts(scenario)
-    tables, ticks, ids, volts, init = schedule(events, rate_hz, dt)
+    dt, n, segs, (tables, ticks, ids, volts, init) = _prepare(seconds, rate_hz, scenario)
     u_r = np.zeros(n)
     u_l = np.zeros(n)
     out = _NUMBA_LOOP(
