@@ -26,6 +26,7 @@ pub mod runtime;
 pub mod scenario;
 pub mod sim;
 pub mod trajectory;
+pub mod wheels;
 
 pub use control::{Controller, ControllerConfig, ControllerKind, Measurement, Signals};
 pub use error::{ConfigError, Reason};

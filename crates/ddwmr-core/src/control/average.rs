@@ -1,41 +1,53 @@
 //! Low level of the average hierarchy: flatness-based average control of a Buck converter
 //! (eq. 43–44), followed by a first-order sigma-delta modulator.
 
+use crate::wheels::{Lane, PerWheel};
+
 /// Average duty u_av of eq. 43: u_av = (LC/E)·η + (L/(RE))·v̇ + v/E with
 /// η = v̈* − β2(v̇ − v̇*) − β1(v − v*) − β0·∫(v − v*). `integral` is ∫(v − v*) dt in V·s.
-/// Not clamped.
+/// Not clamped. For one converter (`f64`) or both lane-wise ([`PerWheel`]).
 #[allow(clippy::too_many_arguments)]
 #[inline]
-pub fn duty(
-    v: f64,
-    v_dot: f64,
-    v_ref: f64,
-    v_ref_dot: f64,
-    v_ref_ddot: f64,
-    integral: f64,
-    coef: &DutyCoef,
-    betas: (f64, f64, f64),
-) -> f64 {
+pub fn duty<T: Lane>(
+    v: T,
+    v_dot: T,
+    v_ref: T,
+    v_ref_dot: T,
+    v_ref_ddot: T,
+    integral: T,
+    coef: &DutyCoef<T>,
+    betas: (T, T, T),
+) -> T {
     let (b2, b1, b0) = betas;
     let eta = v_ref_ddot - b2 * (v_dot - v_ref_dot) - b1 * (v - v_ref) - b0 * integral;
     coef.lc_over_e * eta + coef.l_over_re * v_dot + coef.inv_e * v
 }
 
-/// The converter-dependent factors of eq. 43, precomputed from nominal L, C, R, E.
+/// The converter-dependent factors of eq. 43, precomputed from nominal L, C, R, E (`T` =
+/// [`PerWheel`] holds both converters').
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DutyCoef {
+pub struct DutyCoef<T = f64> {
     /// L·C/E, s²/V.
-    pub lc_over_e: f64,
+    pub lc_over_e: T,
     /// L/(R·E), s/V.
-    pub l_over_re: f64,
+    pub l_over_re: T,
     /// 1/E, 1/V.
-    pub inv_e: f64,
+    pub inv_e: T,
 }
 
 impl DutyCoef {
     /// From inductance L (H), capacitance C (F), load R (Ω), supply E (V).
     pub fn new(l: f64, c: f64, r: f64, e: f64) -> Self {
         Self { lc_over_e: l * c / e, l_over_re: l / (r * e), inv_e: 1.0 / e }
+    }
+
+    /// The right converter's factors in lane 0, the left's in lane 1.
+    pub fn paired(right: &Self, left: &Self) -> DutyCoef<PerWheel> {
+        DutyCoef {
+            lc_over_e: PerWheel::new(right.lc_over_e, left.lc_over_e),
+            l_over_re: PerWheel::new(right.l_over_re, left.l_over_re),
+            inv_e: PerWheel::new(right.inv_e, left.inv_e),
+        }
     }
 }
 

@@ -3,37 +3,41 @@
 //!
 //! d_k = (x_k − z_{k−1})/(T_d + dt),  z_k = x_k − T_d·d_k   (z is x low-passed with T_d).
 
-/// Coefficients shared by every dirty derivative of one rate group.
+use crate::wheels::Lane;
+
+/// Coefficients shared by every dirty derivative of one rate group (`T` = [`f64`] for one
+/// signal, [`PerWheel`](crate::wheels::PerWheel) for a pair).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DerivCoef {
-    td: f64,
-    gain: f64,
+pub struct DerivCoef<T = f64> {
+    td: T,
+    gain: T,
 }
 
-impl DerivCoef {
+impl<T: Lane> DerivCoef<T> {
     /// For time constant `td` (s) and sample period `dt` (s), both positive.
     pub fn new(td: f64, dt: f64) -> Self {
-        Self { td, gain: 1.0 / (td + dt) }
+        Self { td: T::splat(td), gain: T::splat(1.0 / (td + dt)) }
     }
 }
 
-/// State of one dirty derivative.
+/// State of one dirty derivative (or of a pair of them, one per lane).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct DirtyDerivative {
-    z: f64,
+pub struct DirtyDerivative<T = f64> {
+    z: T,
     primed: bool,
 }
 
-impl DirtyDerivative {
-    /// Feeds sample `x`; returns the filtered derivative (units of x per second).
+impl<T: Lane> DirtyDerivative<T> {
+    /// Feeds sample `x`; returns the filtered derivative (units of x per second). The filter
+    /// state is flushed to 0 below [`TINY`](crate::wheels::TINY) (no subnormal decay at rest).
     #[inline]
-    pub fn update(&mut self, x: f64, c: &DerivCoef) -> f64 {
+    pub fn update(&mut self, x: T, c: &DerivCoef<T>) -> T {
         if !self.primed {
             self.z = x;
             self.primed = true;
         }
         let d = (x - self.z) * c.gain;
-        self.z = x - c.td * d;
+        self.z = (x - c.td * d).flush_tiny();
         d
     }
 }
@@ -65,5 +69,32 @@ mod tests {
             out = d.update(3.0 * f64::from(k) * dt, &c);
         }
         assert!((out - 3.0).abs() < 1e-9, "{out}");
+    }
+
+    #[test]
+    fn decay_to_zero_stops_at_zero_not_in_subnormals() {
+        // Input dropped to 0 and held: z decays geometrically and is flushed instead of
+        // ending as a subnormal float (which would make every later tick slow).
+        let c = DerivCoef::new(1e-3, 2e-5);
+        let mut d = DirtyDerivative::default();
+        d.update(1.0, &c);
+        for _ in 0..200_000 {
+            d.update(0.0, &c);
+        }
+        assert_eq!(d.z, 0.0);
+        assert_eq!(d.update(0.0, &c), 0.0);
+    }
+
+    #[test]
+    fn paired_lanes_equal_two_scalar_filters() {
+        use crate::wheels::PerWheel;
+        let (cs, cp) = (DerivCoef::new(1e-3, 2e-5), DerivCoef::<PerWheel>::new(1e-3, 2e-5));
+        let (mut a, mut b, mut p) =
+            (DirtyDerivative::default(), DirtyDerivative::default(), DirtyDerivative::default());
+        for k in 0..1000 {
+            let (x, y) = (f64::from(k).sin(), 3.0 * f64::from(k) * 1e-3);
+            let out = p.update(PerWheel::new(x, y), &cp);
+            assert_eq!(out.0, [a.update(x, &cs), b.update(y, &cs)]);
+        }
     }
 }

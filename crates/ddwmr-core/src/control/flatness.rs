@@ -1,6 +1,8 @@
 //! Medium level: differential-flatness speed control of a DC motor (eq. 19, 21, 25, 31–32),
 //! designed on the first-order model ω̇ = −ζω + φϑ (eq. 12).
 
+use crate::wheels::Lane;
+
 /// Motor voltage ϑ (V) of eq. 19 with δ of eq. 21:
 /// ϑ = (δ + ζω)/φ, δ = ω̇* − k_p(ω − ω*) − k_i·∫(ω − ω*).
 /// `integral` is ∫(ω − ω*) dt in rad; ζ = 1/τ (1/s), φ = K/τ ((rad/s²)/V). Not clamped.
@@ -19,19 +21,20 @@ pub fn voltage(
     voltage_with_inv_phi(omega, omega_ref, omega_ref_dot, integral, zeta, 1.0 / phi, kp, ki)
 }
 
-/// [`voltage`] with 1/φ precomputed (V·s²/rad), so the step divides by nothing.
+/// [`voltage`] with 1/φ precomputed (V·s²/rad), so the step divides by nothing; for one wheel
+/// (`f64`) or both lane-wise ([`PerWheel`](crate::wheels::PerWheel)).
 #[allow(clippy::too_many_arguments)]
 #[inline]
-pub fn voltage_with_inv_phi(
-    omega: f64,
-    omega_ref: f64,
-    omega_ref_dot: f64,
-    integral: f64,
-    zeta: f64,
-    inv_phi: f64,
-    kp: f64,
-    ki: f64,
-) -> f64 {
+pub fn voltage_with_inv_phi<T: Lane>(
+    omega: T,
+    omega_ref: T,
+    omega_ref_dot: T,
+    integral: T,
+    zeta: T,
+    inv_phi: T,
+    kp: T,
+    ki: T,
+) -> T {
     let delta = omega_ref_dot - kp * (omega - omega_ref) - ki * integral;
     (delta + zeta * omega) * inv_phi
 }

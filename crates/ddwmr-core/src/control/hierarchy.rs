@@ -20,6 +20,7 @@ use crate::plant::PlantState;
 use crate::pose::{Pose, Trig};
 use crate::runtime::rates::{Level, RateCounters, RateGroups};
 use crate::trajectory::RefSample;
+use crate::wheels::PerWheel;
 
 /// Which low level (and gain set) the hierarchy uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -130,38 +131,56 @@ struct Design {
     robot: Robot,
     upper: UpperGains,
     alpha: f64,
-    kp_w: f64,
-    ki_w: f64,
-    zeta: [f64; 2],
-    inv_phi: [f64; 2],
+    // Per-wheel quantities side by side (lane 0 = right), shared gains in both lanes: the
+    // medium and low levels run both wheels with one lane-wise operation each.
+    kp_w: PerWheel,
+    ki_w: PerWheel,
+    zeta: PerWheel,
+    inv_phi: PerWheel,
     inv_wheel_r: f64,
-    e_max: [f64; 2],
-    c: [f64; 2],
-    inv_r: [f64; 2],
-    kp_v: f64,
-    ki_v: f64,
+    e_max: PerWheel,
+    c: PerWheel,
+    inv_r: PerWheel,
+    kp_v: PerWheel,
+    ki_v: PerWheel,
     hysteresis: f64,
-    duty: [DutyCoef; 2],
-    betas: (f64, f64, f64),
+    duty: DutyCoef<PerWheel>,
+    betas: (PerWheel, PerWheel, PerWheel),
     analytic: bool,
-    coef_m: DerivCoef,
-    coef_l: DerivCoef,
-    dt_m: f64,
-    dt_l: f64,
+    coef_m: DerivCoef<PerWheel>,
+    coef_l: DerivCoef<PerWheel>,
+    dt_m: PerWheel,
+    dt_l: PerWheel,
     rates: RateGroups,
     /// Every level at the base rate (the default): the counters can be skipped.
     base_rate_only: bool,
 }
 
+/// Both wheels' controller states, lane 0 = right.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-struct WheelState {
-    int_w: f64,
-    d_wref: DirtyDerivative,
-    int_v: f64,
-    d_vref: DirtyDerivative,
-    d_vref_dot: DirtyDerivative,
-    d_v: DirtyDerivative,
-    sd: SigmaDelta,
+struct WheelStates {
+    int_w: PerWheel,
+    d_wref: DirtyDerivative<PerWheel>,
+    int_v: PerWheel,
+    d_vref: DirtyDerivative<PerWheel>,
+    d_vref_dot: DirtyDerivative<PerWheel>,
+    d_v: DirtyDerivative<PerWheel>,
+    sd: [SigmaDelta; 2],
+}
+
+/// `bits` with the right wheel's flag `right_bit` (the left's is the next bit up) set to `sat`.
+#[inline(always)]
+fn set_bits(bits: u8, right_bit: u8, sat: [bool; 2]) -> u8 {
+    (bits & !(right_bit | right_bit << 1))
+        | (u8::from(sat[0]) * right_bit)
+        | (u8::from(sat[1]) * (right_bit << 1))
+}
+
+/// Anti-windup: `integral + delta` in the lanes not saturated, `integral` unchanged in the others.
+#[inline(always)]
+fn add_unless(integral: PerWheel, delta: PerWheel, sat: [bool; 2]) -> PerWheel {
+    let sum = integral + delta;
+    PerWheel([if sat[0] { integral.0[0] } else { sum.0[0] }, if sat[1] { integral.0[1] } else { sum.0[1] }])
 }
 
 /// A hierarchical controller: allocation-free, panic-free, constant work per [`update`].
@@ -171,7 +190,7 @@ struct WheelState {
 pub struct Controller {
     d: Design,
     counters: RateCounters,
-    w: [WheelState; 2],
+    w: WheelStates,
     out: Signals,
     faults: u32,
 }
@@ -202,24 +221,30 @@ impl Controller {
             robot: p.robot,
             upper,
             alpha: upper.alpha(),
-            kp_w,
-            ki_w,
-            zeta: [p.motor[0].zeta(), p.motor[1].zeta()],
-            inv_phi: [1.0 / p.motor[0].phi(), 1.0 / p.motor[1].phi()],
+            kp_w: PerWheel::splat(kp_w),
+            ki_w: PerWheel::splat(ki_w),
+            zeta: PerWheel::new(p.motor[0].zeta(), p.motor[1].zeta()),
+            inv_phi: PerWheel::new(1.0 / p.motor[0].phi(), 1.0 / p.motor[1].phi()),
             inv_wheel_r: 1.0 / p.robot.r,
-            e_max: [p.buck[0].e, p.buck[1].e],
-            c: [p.buck[0].c, p.buck[1].c],
-            inv_r: [1.0 / p.buck[0].r, 1.0 / p.buck[1].r],
-            kp_v: sw.kp,
-            ki_v: sw.ki,
+            e_max: PerWheel::new(p.buck[0].e, p.buck[1].e),
+            c: PerWheel::new(p.buck[0].c, p.buck[1].c),
+            inv_r: PerWheel::new(1.0 / p.buck[0].r, 1.0 / p.buck[1].r),
+            kp_v: PerWheel::splat(sw.kp),
+            ki_v: PerWheel::splat(sw.ki),
             hysteresis: sw.hysteresis,
-            duty: core::array::from_fn(|j| DutyCoef::new(p.buck[j].l, p.buck[j].c, p.buck[j].r, p.buck[j].e)),
-            betas: av.betas(),
+            duty: {
+                let [r, l] = p.buck.map(|b| DutyCoef::new(b.l, b.c, b.r, b.e));
+                DutyCoef::paired(&r, &l)
+            },
+            betas: {
+                let (b2, b1, b0) = av.betas();
+                (PerWheel::splat(b2), PerWheel::splat(b1), PerWheel::splat(b0))
+            },
             analytic: der.omega_ref_dot == OmegaRefDot::Analytic,
             coef_m: DerivCoef::new(der.td, dt_m),
             coef_l: DerivCoef::new(der.td, dt_l),
-            dt_m,
-            dt_l,
+            dt_m: PerWheel::splat(dt_m),
+            dt_l: PerWheel::splat(dt_l),
             rates,
             base_rate_only: rates == RateGroups::default(),
         };
@@ -308,69 +333,61 @@ impl Controller {
             }
         }
 
+        let w = &mut self.w;
         if fire[Level::Medium as usize] {
-            for j in 0..2 {
-                let w = &mut self.w[j];
-                if !d.analytic {
-                    s.omega_ref_dot[j] = w.d_wref.update(s.omega_ref[j], &d.coef_m);
-                }
-                let raw = flatness::voltage_with_inv_phi(
-                    m.omega[j],
-                    s.omega_ref[j],
-                    s.omega_ref_dot[j],
-                    w.int_w,
-                    d.zeta[j],
-                    d.inv_phi[j],
-                    d.kp_w,
-                    d.ki_w,
-                );
-                let theta = raw.clamp(0.0, d.e_max[j]);
-                let bit = SAT_THETA_R << j;
-                if theta != raw {
-                    s.saturation |= bit;
-                } else {
-                    s.saturation &= !bit;
-                    w.int_w += (m.omega[j] - s.omega_ref[j]) * d.dt_m;
-                }
-                s.theta[j] = theta;
+            let omega = PerWheel(m.omega);
+            let omega_ref = PerWheel(s.omega_ref);
+            if !d.analytic {
+                s.omega_ref_dot = w.d_wref.update(omega_ref, &d.coef_m).0;
             }
+            let raw = flatness::voltage_with_inv_phi(
+                omega,
+                omega_ref,
+                PerWheel(s.omega_ref_dot),
+                w.int_w,
+                d.zeta,
+                d.inv_phi,
+                d.kp_w,
+                d.ki_w,
+            );
+            let theta = raw.clamp(PerWheel::splat(0.0), d.e_max);
+            let sat = [theta.0[0] != raw.0[0], theta.0[1] != raw.0[1]];
+            s.saturation = set_bits(s.saturation, SAT_THETA_R, sat);
+            w.int_w = add_unless(w.int_w, (omega - omega_ref) * d.dt_m, sat);
+            s.theta = theta.0;
         }
 
-        let low = fire[Level::Low as usize];
-        for j in 0..2 {
-            let w = &mut self.w[j];
+        if fire[Level::Low as usize] {
+            let theta = PerWheel(s.theta);
+            let v = PerWheel(m.v);
             match d.kind {
                 ControllerKind::Switched => {
-                    if low {
-                        let vd = w.d_vref.update(s.theta[j], &d.coef_l);
-                        let i_ref = switched::current_ref(
-                            m.v[j], s.theta[j], vd, w.int_v, d.c[j], d.inv_r[j], d.kp_v, d.ki_v,
-                        );
-                        s.u[j] = switched::switch(m.i[j] - i_ref, d.hysteresis, s.u[j]);
-                        s.low[j] = i_ref;
-                        w.int_v += (s.theta[j] - m.v[j]) * d.dt_l;
-                    }
+                    let vd = w.d_vref.update(theta, &d.coef_l);
+                    let i_ref = switched::current_ref(v, theta, vd, w.int_v, d.c, d.inv_r, d.kp_v, d.ki_v);
+                    let sigma = PerWheel(m.i) - i_ref;
+                    s.u = [
+                        switched::switch(sigma.0[0], d.hysteresis, s.u[0]),
+                        switched::switch(sigma.0[1], d.hysteresis, s.u[1]),
+                    ];
+                    s.low = i_ref.0;
+                    w.int_v += (theta - v) * d.dt_l;
                 }
                 ControllerKind::Average => {
-                    if low {
-                        let vd = w.d_vref.update(s.theta[j], &d.coef_l);
-                        let vdd = w.d_vref_dot.update(vd, &d.coef_l);
-                        let v_dot = w.d_v.update(m.v[j], &d.coef_l);
-                        let raw = duty(m.v[j], v_dot, s.theta[j], vd, vdd, w.int_v, &d.duty[j], d.betas);
-                        let ua = raw.clamp(0.0, 1.0);
-                        let bit = SAT_DUTY_R << j;
-                        if ua != raw {
-                            s.saturation |= bit;
-                        } else {
-                            s.saturation &= !bit;
-                            w.int_v += (m.v[j] - s.theta[j]) * d.dt_l;
-                        }
-                        s.low[j] = ua;
-                    }
-                    // The modulator runs at the base rate whatever the low level's rate.
-                    s.u[j] = w.sd.step(s.low[j]);
+                    let vd = w.d_vref.update(theta, &d.coef_l);
+                    let vdd = w.d_vref_dot.update(vd, &d.coef_l);
+                    let v_dot = w.d_v.update(v, &d.coef_l);
+                    let raw = duty(v, v_dot, theta, vd, vdd, w.int_v, &d.duty, d.betas);
+                    let ua = raw.clamp(PerWheel::splat(0.0), PerWheel::splat(1.0));
+                    let sat = [ua.0[0] != raw.0[0], ua.0[1] != raw.0[1]];
+                    s.saturation = set_bits(s.saturation, SAT_DUTY_R, sat);
+                    w.int_v = add_unless(w.int_v, (v - theta) * d.dt_l, sat);
+                    s.low = ua.0;
                 }
             }
+        }
+        if d.kind == ControllerKind::Average {
+            // The modulator runs at the base rate whatever the low level's rate.
+            s.u = [w.sd[0].step(s.low[0]), w.sd[1].step(s.low[1])];
         }
 
         let check = s.e[0]

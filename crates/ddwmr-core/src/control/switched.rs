@@ -1,20 +1,14 @@
 //! Low level of the switched hierarchy: sliding-mode + PI cascade control of a Buck converter
 //! (eq. 28–30, 34–35).
 
+use crate::wheels::Lane;
+
 /// Reference inductor current i* (A) of eq. 29–30:
-/// i* = C·v̇* + v*/R + K_p·e + K_i·∫e, e = v* − v. `integral` is ∫e dt in V·s.
+/// i* = C·v̇* + v*/R + K_p·e + K_i·∫e, e = v* − v. `integral` is ∫e dt in V·s. For one
+/// converter (`f64`) or both lane-wise ([`PerWheel`](crate::wheels::PerWheel)).
 #[allow(clippy::too_many_arguments)]
 #[inline]
-pub fn current_ref(
-    v: f64,
-    v_ref: f64,
-    v_ref_dot: f64,
-    integral: f64,
-    c: f64,
-    inv_r: f64,
-    kp: f64,
-    ki: f64,
-) -> f64 {
+pub fn current_ref<T: Lane>(v: T, v_ref: T, v_ref_dot: T, integral: T, c: T, inv_r: T, kp: T, ki: T) -> T {
     c * v_ref_dot + v_ref * inv_r + kp * (v_ref - v) + ki * integral
 }
 

@@ -6,10 +6,12 @@ pub mod wheel;
 
 use nalgebra::{Matrix4, Vector4};
 
+use crate::wheels::{Lane, PerWheel};
+
 use crate::error::{positive, Result};
 use crate::params::Params;
-use crate::pose::{Pose, TrackedPose, Trig};
-pub use wheel::{Discretisation, PlantModel};
+use crate::pose::{advance_arcs, Pose, TrackedPose, Trig};
+pub use wheel::{Discretisation, PairedDiscretisation, PlantModel};
 
 /// Plant signals at one instant. Index 0 = right, 1 = left.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -33,9 +35,12 @@ pub struct Plant {
     params: Params,
     dt: f64,
     squarings: u32,
-    x: [Vector4<f64>; 2],
+    /// State s (i, v, i_a, ω) of both wheels in `x[s]`.
+    x: [PerWheel; 4],
     pose: TrackedPose,
     disc: [Discretisation; 2],
+    /// `disc` interleaved for the step.
+    paired: PairedDiscretisation,
     r_scale: [f64; 2],
     e_scale: [f64; 2],
     /// Supply voltage actually applied, E_j·scale_j, V.
@@ -55,7 +60,7 @@ impl Plant {
             params,
             dt,
             squarings: 0,
-            x: [Vector4::zeros(); 2],
+            x: [PerWheel::default(); 4],
             pose: TrackedPose::new(pose),
             disc: [Discretisation {
                 phi: Matrix4::identity(),
@@ -63,6 +68,7 @@ impl Plant {
                 psi_w: nalgebra::RowVector4::zeros(),
                 ups_w: 0.0,
             }; 2],
+            paired: PairedDiscretisation::default(),
             r_scale: [1.0; 2],
             e_scale: [1.0; 2],
             e_now: [params.buck[0].e, params.buck[1].e],
@@ -97,6 +103,7 @@ impl Plant {
         // Never fewer squarings than accuracy needs, even for a scale not reserved up front.
         let s = self.squarings.max(wheel::squarings_needed(&a, &b, self.dt));
         self.disc[j] = Discretisation::compute(&a, &b, self.dt, s);
+        self.paired.set(j, &self.disc[j]);
     }
 
     /// Sets the load (R) and supply (E) of each converter as factors of the nominal values.
@@ -125,28 +132,35 @@ impl Plant {
     /// [0, 1] (a fraction acts as an averaged switch); NaN counts as open (0).
     #[inline]
     pub fn step(&mut self, u: [f64; 2]) {
-        let mut dtheta = [0.0; 2];
-        for j in 0..2 {
-            let uj = u[j];
-            let uj = if uj >= 0.0 { uj.min(1.0) } else { 0.0 };
-            dtheta[j] = self.disc[j].step(&mut self.x[j], self.e_now[j] * uj);
-        }
-        let ds = self.half_r * (dtheta[0] + dtheta[1]);
-        let dphi = self.r_over_2l * (dtheta[0] - dtheta[1]);
+        let (ds, dphi) = self.advance_wheels(u);
         self.pose.advance_arc(ds, dphi);
+    }
+
+    /// [`step`](Self::step), and in the same instructions `other` along its arc of length
+    /// `other_ds` (m) turning by `other_dphi` (rad): the stepper moves the reference robot this way.
+    #[inline]
+    pub fn step_with(&mut self, u: [f64; 2], other: &mut TrackedPose, other_ds: f64, other_dphi: f64) {
+        let (ds, dphi) = self.advance_wheels(u);
+        advance_arcs(&mut self.pose, other, [ds, other_ds], [dphi, other_dphi]);
+    }
+
+    /// Both drive trains over one tick; returns the robot's arc (Δs in m, Δφ in rad, eq. 2).
+    #[inline(always)]
+    fn advance_wheels(&mut self, u: [f64; 2]) -> (f64, f64) {
+        let u = PerWheel(u).map(|uj| if uj >= 0.0 { uj.min(1.0) } else { 0.0 });
+        let [dr, dl] = self.paired.step(&mut self.x, PerWheel(self.e_now) * u).0;
+        // A wheel at rest decays into subnormal floats, which would make every later step slow.
+        for x in &mut self.x {
+            *x = x.flush_tiny();
+        }
+        (self.half_r * (dr + dl), self.r_over_2l * (dr - dl))
     }
 
     /// The plant's signals now.
     #[inline]
     pub fn state(&self) -> PlantState {
-        let [r, l] = &self.x;
-        PlantState {
-            pose: self.pose.pose,
-            i: [r[0], l[0]],
-            v: [r[1], l[1]],
-            ia: [r[2], l[2]],
-            omega: [r[3], l[3]],
-        }
+        let [i, v, ia, omega] = self.x;
+        PlantState { pose: self.pose.pose, i: i.0, v: v.0, ia: ia.0, omega: omega.0 }
     }
 
     /// sin and cos of the robot's heading, carried along with it (saves the controller a libm
@@ -158,7 +172,7 @@ impl Plant {
 
     /// Back to rest at `pose` with nominal R and E.
     pub fn reset(&mut self, pose: Pose) {
-        self.x = [Vector4::zeros(); 2];
+        self.x = [PerWheel::default(); 4];
         self.pose = TrackedPose::new(pose);
         self.set_scales([1.0; 2], [1.0; 2]);
     }

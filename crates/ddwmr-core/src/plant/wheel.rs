@@ -8,6 +8,7 @@ use nalgebra::{Matrix4, RowVector4, SMatrix, Vector4};
 
 use super::expm::{expm, norm1, squarings_for};
 use crate::params::{Buck, Motor};
+use crate::wheels::PerWheel;
 
 /// Which physics the plant integrates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -88,6 +89,45 @@ impl Discretisation {
     pub fn step(&self, x: &mut Vector4<f64>, w: f64) -> f64 {
         let dtheta = (self.psi_w * *x)[0] + self.ups_w * w;
         *x = self.phi * *x + self.gamma * w;
+        dtheta
+    }
+}
+
+/// Both wheels' [`Discretisation`]s interleaved lane-wise (lane 0 = right), as the stepper uses
+/// them: one lane-wise multiply-add per matrix entry advances both wheels, with no shuffles.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PairedDiscretisation {
+    /// Φ, `phi[row][col]`.
+    phi: [[PerWheel; 4]; 4],
+    gamma: [PerWheel; 4],
+    psi_w: [PerWheel; 4],
+    ups_w: PerWheel,
+}
+
+impl PairedDiscretisation {
+    /// Copies wheel `j`'s discretisation into lane `j` (0 = right, 1 = left).
+    pub fn set(&mut self, j: usize, d: &Discretisation) {
+        let j = j & 1;
+        for r in 0..4 {
+            for c in 0..4 {
+                self.phi[r][c].0[j] = d.phi[(r, c)];
+            }
+            self.gamma[r].0[j] = d.gamma[r];
+            self.psi_w[r].0[j] = d.psi_w[r];
+        }
+        self.ups_w.0[j] = d.ups_w;
+    }
+
+    /// [`Discretisation::step`] for both wheels: `x[s]` is state s (i, v, i_a, ω) of both
+    /// wheels, `w` the held inputs (V); returns both wheel-angle increments (rad). Same
+    /// operations in the same order as the per-wheel step, so bit-for-bit the same results.
+    #[inline(always)]
+    pub fn step(&self, x: &mut [PerWheel; 4], w: PerWheel) -> PerWheel {
+        let row = |m: &[PerWheel; 4]| m[0] * x[0] + m[1] * x[1] + m[2] * x[2] + m[3] * x[3];
+        let dtheta = row(&self.psi_w) + self.ups_w * w;
+        let p = &self.phi;
+        let g = &self.gamma;
+        *x = [row(&p[0]) + g[0] * w, row(&p[1]) + g[1] * w, row(&p[2]) + g[2] * w, row(&p[3]) + g[3] * w];
         dtheta
     }
 }
