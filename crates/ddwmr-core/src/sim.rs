@@ -150,15 +150,9 @@ impl Simulation {
             saturation: sig.saturation,
             fault: sig.fault,
         };
+        self.plant.step(sig.u);
         self.tick = self.tick.wrapping_add(1);
-        let plant = &mut self.plant;
-        // The reference robot's arc is computed alongside the robot's (one set of instructions).
-        self.reference.advance_with(
-            &self.scenario.trajectory,
-            self.tick as f64 * self.dt,
-            self.dt,
-            |p, ds, dphi| plant.step_with(sig.u, p, ds, dphi),
-        );
+        self.reference.advance(&self.scenario.trajectory, self.tick as f64 * self.dt, self.dt);
         rec
     }
 
