@@ -93,6 +93,8 @@ pub struct Simulation {
     ctrl: Controller,
     reference: ReferenceRobot,
     tick: u64,
+    /// t of `tick`, k·dt (kept so that each step converts one tick count, not two).
+    t: f64,
     dt: f64,
 }
 
@@ -113,7 +115,7 @@ impl Simulation {
             plant.reserve_load_scale(r);
         }
         let reference = ReferenceRobot::new(&scenario.trajectory);
-        Ok(Self { cfg, scenario: *scenario, schedule, plant, ctrl, reference, tick: 0, dt })
+        Ok(Self { cfg, scenario: *scenario, schedule, plant, ctrl, reference, tick: 0, t: 0.0, dt })
     }
 
     /// Advances one base tick and returns its record.
@@ -122,7 +124,7 @@ impl Simulation {
         if let Some((r, e)) = self.schedule.due(self.tick) {
             self.plant.set_scales(r, e);
         }
-        let t = self.tick as f64 * self.dt;
+        let t = self.t;
         let st = self.plant.state();
         let refs = self.reference.now;
         let pose_ref = self.reference.pose;
@@ -152,7 +154,8 @@ impl Simulation {
         };
         self.plant.step(sig.u);
         self.tick = self.tick.wrapping_add(1);
-        self.reference.advance(&self.scenario.trajectory, self.tick as f64 * self.dt, self.dt);
+        self.t = self.tick as f64 * self.dt;
+        self.reference.advance(&self.scenario.trajectory, self.t, self.dt);
         rec
     }
 
@@ -163,6 +166,7 @@ impl Simulation {
         self.schedule.rewind();
         self.reference = ReferenceRobot::new(&self.scenario.trajectory);
         self.tick = 0;
+        self.t = 0.0;
     }
 
     /// The next tick to run.
@@ -172,7 +176,7 @@ impl Simulation {
 
     /// t of the next tick, s.
     pub fn time(&self) -> f64 {
-        self.tick as f64 * self.dt
+        self.t
     }
 
     /// Base step, s.

@@ -214,3 +214,47 @@ fn analytic_omega_ref_dot_also_tracks() {
     let m = acc.finish();
     assert!(m.pos_err_max < 0.01 && m.heading_err_max < 0.02, "{m:?}");
 }
+
+#[test]
+fn resting_robot_never_computes_on_subnormal_floats() {
+    // After the trajectory ends (16.8 s) the converters rest and their states decay; left
+    // alone they end as subnormal floats, on which x86 arithmetic is ~100× slower (the step
+    // took ~15× longer at rest). Every signal must stay zero or a normal number.
+    for kind in [ControllerKind::Switched, ControllerKind::Average] {
+        let mut sim = Simulation::new(SimConfig::paper(kind, 50_000.0), &Scenario::nominal()).unwrap();
+        let mut tiny_seen = 0u32;
+        for _ in 0..sim.ticks_for(40.0) {
+            let r = sim.step();
+            let all = [
+                r.pose.x,
+                r.pose.y,
+                r.pose.phi,
+                r.e[0],
+                r.e[1],
+                r.e[2],
+                r.omega[0],
+                r.omega[1],
+                r.omega_ref[0],
+                r.omega_ref[1],
+                r.v[0],
+                r.v[1],
+                r.v_ref[0],
+                r.v_ref[1],
+                r.i[0],
+                r.i[1],
+                r.ia[0],
+                r.ia[1],
+                r.low[0],
+                r.low[1],
+            ];
+            assert!(
+                all.iter().all(|x| *x == 0.0 || x.is_normal()),
+                "{kind:?}: subnormal at t = {}: {r:?}",
+                r.t
+            );
+            tiny_seen += u32::from(all.iter().any(|x| *x != 0.0 && x.abs() < 1e-100));
+        }
+        // The decay really happened (the check above was exercised on states near the limit).
+        assert!(tiny_seen > 0, "{kind:?}: no state decayed below 1e-100");
+    }
+}

@@ -29,7 +29,7 @@ pub struct DirtyDerivative<T = f64> {
 
 impl<T: Lane> DirtyDerivative<T> {
     /// Feeds sample `x`; returns the filtered derivative (units of x per second). The filter
-    /// state is flushed to 0 below [`TINY`](crate::wheels::TINY) (no subnormal decay at rest).
+    /// state is kept out of the subnormal range (see [`TINY`](crate::wheels::TINY)).
     #[inline]
     pub fn update(&mut self, x: T, c: &DerivCoef<T>) -> T {
         if !self.primed {
@@ -72,17 +72,25 @@ mod tests {
     }
 
     #[test]
-    fn decay_to_zero_stops_at_zero_not_in_subnormals() {
-        // Input dropped to 0 and held: z decays geometrically and is flushed instead of
-        // ending as a subnormal float (which would make every later tick slow).
+    fn decay_at_rest_never_reaches_subnormal_floats() {
+        // Input dropped to 0 and held: z decays geometrically (×0.98 per tick) towards 0 and
+        // would end as a subnormal float (slow arithmetic on every later tick); the flush keeps
+        // it on a grid of normal numbers (or 0) below 10⁻¹⁶⁰.
         let c = DerivCoef::new(1e-3, 2e-5);
         let mut d = DirtyDerivative::default();
         d.update(1.0, &c);
         for _ in 0..200_000 {
-            d.update(0.0, &c);
+            let out = d.update(0.0, &c);
+            assert!(out == 0.0 || out.is_normal(), "{out:e}");
+            assert!(d.z == 0.0 || d.z.is_normal(), "{:e}", d.z);
         }
-        assert_eq!(d.z, 0.0);
-        assert_eq!(d.update(0.0, &c), 0.0);
+        assert!(d.z.abs() < 1e-160, "{:e}", d.z);
+        // Without the flush the same decay does reach them (so the test can fail).
+        let mut z = 1.0f64;
+        for _ in 0..200_000 {
+            z *= 1e-3 / (1e-3 + 2e-5);
+        }
+        assert!(z == 0.0 || z.is_subnormal(), "{z:e}");
     }
 
     #[test]

@@ -85,16 +85,6 @@ impl From<&PlantState> for Measurement {
     }
 }
 
-impl Measurement {
-    #[inline]
-    fn is_finite(&self) -> bool {
-        // One sum is finite iff every term is (barring overflow, which is itself a fault).
-        let p = self.pose;
-        (p.x + p.y + p.phi + self.omega[0] + self.omega[1] + self.v[0] + self.v[1] + self.i[0] + self.i[1])
-            .is_finite()
-    }
-}
-
 /// Saturation bit: ϑ_r clamped.
 pub const SAT_THETA_R: u8 = 1;
 /// Saturation bit: ϑ_l clamped.
@@ -284,11 +274,15 @@ impl Controller {
     /// velocities at this tick.
     #[inline]
     pub fn update(&mut self, m: &Measurement, reference: &Pose, refs: &RefSample) -> Signals {
-        self.update_with_trig(m, Trig::of(m.pose.phi), reference, Trig::of(reference.phi), refs)
+        *self.update_with_trig(m, Trig::of(m.pose.phi), reference, Trig::of(reference.phi), refs)
     }
 
     /// [`update`](Self::update) with sin and cos of the measured heading φ and the reference
-    /// heading φ* supplied (the simulation carries them along with the poses).
+    /// heading φ* supplied (the simulation carries them along with the poses); returns the
+    /// signals in place (no copy).
+    ///
+    /// A non-finite measurement is caught by the same check as a non-finite result, after the
+    /// levels ran on it: what they computed is discarded and the safe state latched.
     #[inline]
     pub fn update_with_trig(
         &mut self,
@@ -297,12 +291,9 @@ impl Controller {
         reference: &Pose,
         reference_trig: Trig,
         refs: &RefSample,
-    ) -> Signals {
+    ) -> &Signals {
         if self.out.fault {
-            return self.out;
-        }
-        if !m.is_finite() {
-            return self.trip();
+            return &self.out;
         }
         let d = &self.d;
         let fire = if d.base_rate_only { [true; 3] } else { self.counters.tick(&d.rates) };
@@ -390,28 +381,26 @@ impl Controller {
             s.u = [w.sd[0].step(s.low[0]), w.sd[1].step(s.low[1])];
         }
 
-        let check = s.e[0]
-            + s.e[1]
-            + s.e[2]
-            + s.omega_ref[0]
-            + s.omega_ref[1]
-            + s.omega_ref_dot[0]
-            + s.omega_ref_dot[1]
-            + s.theta[0]
-            + s.theta[1]
-            + s.low[0]
-            + s.low[1];
-        if !check.is_finite() {
-            return self.trip();
+        // One sum of every input and output is finite iff each term is (an overflow of the
+        // sum is a fault too); lane-wise, both wheels at once.
+        let p = m.pose;
+        let wheels = PerWheel(m.omega)
+            + PerWheel(m.v)
+            + PerWheel(m.i)
+            + PerWheel(s.omega_ref)
+            + PerWheel(s.omega_ref_dot)
+            + PerWheel(s.theta)
+            + PerWheel(s.low);
+        if !(wheels.sum() + p.x + p.y + p.phi + s.e[0] + s.e[1] + s.e[2]).is_finite() {
+            self.trip();
         }
-        self.out
+        &self.out
     }
 
     /// Enters the safe state: both switches open, every signal zeroed (none is trustworthy).
     #[cold]
-    fn trip(&mut self) -> Signals {
+    fn trip(&mut self) {
         self.faults = self.faults.saturating_add(1);
         self.out = Signals { fault: true, ..Signals::default() };
-        self.out
     }
 }

@@ -109,7 +109,7 @@ impl<IO: Sensors + Actuators> ControlTask<IO> {
         let (cmd, outcome) = match (self.safe, verdict, m) {
             (None, Verdict::Fresh, Some(m)) => {
                 let trig = self.io.heading_trig().unwrap_or_else(|| Trig::of(m.pose.phi));
-                let sig = self.ctrl.update_with_trig(&m, trig, &pose_ref, self.reference.trig, &refs);
+                let sig = *self.ctrl.update_with_trig(&m, trig, &pose_ref, self.reference.trig, &refs);
                 self.last.measurement = m;
                 self.last.signals = sig;
                 if sig.fault {
