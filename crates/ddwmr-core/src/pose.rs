@@ -1,6 +1,7 @@
 //! Planar pose and the exact-arc update shared by the robot and the reference robot.
 
 use crate::math::{sin, sin_cos};
+use crate::wheels::{Lane, PerWheel};
 
 /// Pose of a differential-drive robot: position (m) and heading φ (rad, counter-clockwise from
 /// the x axis, not wrapped).
@@ -38,13 +39,46 @@ impl Pose {
 /// sin(h)/h, by its Taylor series for small h (where the quotient also loses accuracy).
 #[inline]
 pub fn sinc(h: f64) -> f64 {
-    // For |h| < 1e-3 the first omitted term, h⁶/5040, is below 2·10⁻²² (far under an ulp).
     if h.abs() < SMALL_ANGLE {
-        let h2 = h * h;
-        1.0 - h2 * (1.0 / 6.0) * (1.0 - h2 * (1.0 / 20.0))
+        sinc_series(h * h)
     } else {
         sin(h) / h
     }
+}
+
+// The small-angle series, written once over `Lane` so that one pose (f64) and two side by side
+// (`PerWheel`) compute exactly the same thing.
+
+/// sin(h)/h from h² for |h| < [`SMALL_ANGLE`]: the first omitted term, h⁶/5040, is below
+/// 2·10⁻²² (far under an ulp).
+#[inline(always)]
+fn sinc_series<T: Lane>(h2: T) -> T {
+    let one = T::splat(1.0);
+    one - h2 * T::splat(1.0 / 6.0) * (one - h2 * T::splat(1.0 / 20.0))
+}
+
+/// (sin h, cos h) for |h| < [`SMALL_ANGLE`] (first omitted terms h⁷/5040 and h⁸/40320: below
+/// 10⁻²⁴).
+#[inline(always)]
+fn small_sin_cos<T: Lane>(h: T) -> (T, T) {
+    let one = T::splat(1.0);
+    let h2 = h * h;
+    let cos =
+        one - h2 * T::splat(0.5) * (one - h2 * T::splat(1.0 / 12.0) * (one - h2 * T::splat(1.0 / 30.0)));
+    (h * sinc_series(h2), cos)
+}
+
+/// Angle addition: (sin, cos) of a + b from those of a and b.
+#[inline(always)]
+fn add_angles<T: Lane>((sa, ca): (T, T), (sb, cb): (T, T)) -> (T, T) {
+    (sa * cb + ca * sb, ca * cb - sa * sb)
+}
+
+/// One Newton step towards sin² + cos² = 1 (enough for a pair within a few ulps of it).
+#[inline(always)]
+fn normalised<T: Lane>((s, c): (T, T)) -> (T, T) {
+    let k = T::splat(1.5) - T::splat(0.5) * (s * s + c * c);
+    (s * k, c * k)
 }
 
 /// Below this |angle| (rad) sin and cos come from short Taylor series, exact to well under an
@@ -86,28 +120,32 @@ impl Trig {
         self.rotate_by(Self::small(h)).normalised()
     }
 
-    /// sin and cos of a |h| < [`SMALL_ANGLE`] by their Taylor series (first omitted terms
-    /// h⁷/5040 and h⁸/40320: below 10⁻²⁴).
+    /// sin and cos of a |h| < [`SMALL_ANGLE`] by their Taylor series.
     #[inline]
     fn small(h: f64) -> Self {
-        let h2 = h * h;
-        Self {
-            sin: h * (1.0 - h2 * (1.0 / 6.0) * (1.0 - h2 * (1.0 / 20.0))),
-            cos: 1.0 - h2 * 0.5 * (1.0 - h2 * (1.0 / 12.0) * (1.0 - h2 * (1.0 / 30.0))),
-        }
+        Self::from_pair(small_sin_cos(h))
     }
 
     /// Angle addition: this angle + `r`'s.
     #[inline]
     fn rotate_by(self, r: Trig) -> Self {
-        Self { sin: self.sin * r.cos + self.cos * r.sin, cos: self.cos * r.cos - self.sin * r.sin }
+        Self::from_pair(add_angles(self.pair(), r.pair()))
     }
 
-    /// One Newton step towards sin² + cos² = 1 (enough for a pair within a few ulps of it).
+    /// One Newton step towards sin² + cos² = 1.
     #[inline]
     fn normalised(self) -> Self {
-        let k = 1.5 - 0.5 * (self.sin * self.sin + self.cos * self.cos);
-        Self { sin: self.sin * k, cos: self.cos * k }
+        Self::from_pair(normalised(self.pair()))
+    }
+
+    #[inline(always)]
+    fn pair(self) -> (f64, f64) {
+        (self.sin, self.cos)
+    }
+
+    #[inline(always)]
+    fn from_pair((sin, cos): (f64, f64)) -> Self {
+        Self { sin, cos }
     }
 
     /// sin and cos of (this angle − `other`'s angle).
@@ -153,6 +191,31 @@ impl TrackedPose {
         self.pose.y += chord * mid.sin;
         self.pose.phi += dphi;
         self.trig = end;
+    }
+}
+
+/// [`TrackedPose::advance_arc`] of two poses at once (the robot's and the reference robot's in
+/// the stepper): `a` by (`ds[0]`, `dphi[0]`), `b` by (`ds[1]`, `dphi[1]`), lane-wise, so the
+/// arithmetic is shared; bit-for-bit the two single updates.
+#[inline]
+pub fn advance_arcs(a: &mut TrackedPose, b: &mut TrackedPose, ds: [f64; 2], dphi: [f64; 2]) {
+    let half = PerWheel(dphi) * PerWheel::splat(0.5);
+    if !(half.0[0].abs() < SMALL_ANGLE && half.0[1].abs() < SMALL_ANGLE) {
+        a.advance_arc(ds[0], dphi[0]);
+        b.advance_arc(ds[1], dphi[1]);
+        return;
+    }
+    let (sh, ch) = small_sin_cos(half);
+    let chord = PerWheel(ds) * sinc_series(half * half);
+    let trig = (PerWheel::new(a.trig.sin, b.trig.sin), PerWheel::new(a.trig.cos, b.trig.cos));
+    let (ms, mc) = add_angles(trig, (sh, ch));
+    let (es, ec) = normalised(add_angles((ms, mc), (sh, ch)));
+    let x = PerWheel::new(a.pose.x, b.pose.x) + chord * mc;
+    let y = PerWheel::new(a.pose.y, b.pose.y) + chord * ms;
+    let phi = PerWheel::new(a.pose.phi, b.pose.phi) + PerWheel(dphi);
+    for (j, p) in [a, b].into_iter().enumerate() {
+        p.pose = Pose::new(x.0[j], y.0[j], phi.0[j]);
+        p.trig = Trig { sin: es.0[j], cos: ec.0[j] };
     }
 }
 
@@ -204,6 +267,23 @@ mod tests {
         assert!((t.sin - exact.sin).abs() < 1e-12 && (t.cos - exact.cos).abs() < 1e-12, "{t:?} {exact:?}");
         let d = Trig::of(1.0).minus(Trig::of(0.25));
         assert!((d.sin - 0.75f64.sin()).abs() < 4e-16 && (d.cos - 0.75f64.cos()).abs() < 4e-16);
+    }
+
+    #[test]
+    fn paired_arcs_equal_single_arcs_bit_for_bit() {
+        let (mut a, mut b) =
+            (TrackedPose::new(Pose::new(0.1, 0.2, 0.3)), TrackedPose::new(Pose::new(-1.0, 0.5, -2.0)));
+        let (mut a1, mut b1) = (a, b);
+        for k in 0..20_000u32 {
+            // Mostly small turns, now and then one lane (or both) large enough for libm.
+            let big = |m: u32| if k % m == 0 { 0.01 } else { 0.0 };
+            let ds = [1e-5 * f64::from(k % 5), 2e-5];
+            let dphi = [2e-5 * (f64::from(k % 13) - 6.0) + big(997), -3e-5 + big(1499)];
+            advance_arcs(&mut a, &mut b, ds, dphi);
+            a1.advance_arc(ds[0], dphi[0]);
+            b1.advance_arc(ds[1], dphi[1]);
+            assert_eq!((a, b), (a1, b1), "tick {k}");
+        }
     }
 
     #[test]

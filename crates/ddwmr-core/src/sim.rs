@@ -152,10 +152,13 @@ impl Simulation {
             saturation: sig.saturation,
             fault: sig.fault,
         };
-        self.plant.step(sig.u);
         self.tick = self.tick.wrapping_add(1);
         self.t = self.tick as f64 * self.dt;
-        self.reference.advance(&self.scenario.trajectory, self.t, self.dt);
+        let plant = &mut self.plant;
+        // The reference robot's arc is computed alongside the robot's, lane-wise.
+        self.reference.advance_with(&self.scenario.trajectory, self.t, self.dt, |p, ds, dphi| {
+            plant.step_with(sig.u, p, ds, dphi)
+        });
         rec
     }
 

@@ -230,11 +230,25 @@ impl ReferenceRobot {
     /// Advances from t_k to `t_next` = t_{k+1} = (k+1)·dt.
     #[inline]
     pub fn advance(&mut self, traj: &Trajectory, t_next: f64, dt: f64) {
+        self.advance_with(traj, t_next, dt, |p, ds, dphi| p.advance_arc(ds, dphi));
+    }
+
+    /// [`advance`](Self::advance) with the arc update done by `arc(pose, Δs*, Δφ*)`, which must
+    /// be [`TrackedPose::advance_arc`]'s (the stepper shares it with the robot's, see
+    /// [`Plant::step_with`](crate::plant::Plant::step_with)).
+    #[inline]
+    pub fn advance_with(
+        &mut self,
+        traj: &Trajectory,
+        t_next: f64,
+        dt: f64,
+        arc: impl FnOnce(&mut TrackedPose, f64, f64),
+    ) {
         let next = self.cursor.eval(traj, t_next);
         let ds = 0.5 * (self.now.v + next.v) * dt;
         let dphi = 0.5 * (self.now.w + next.w) * dt;
         let mut tp = TrackedPose { pose: self.pose, trig: self.trig };
-        tp.advance_arc(ds, dphi);
+        arc(&mut tp, ds, dphi);
         (self.pose, self.trig) = (tp.pose, tp.trig);
         self.now = next;
     }

@@ -10,7 +10,7 @@ use crate::wheels::{Lane, PerWheel};
 
 use crate::error::{positive, Result};
 use crate::params::Params;
-use crate::pose::{Pose, TrackedPose, Trig};
+use crate::pose::{advance_arcs, Pose, TrackedPose, Trig};
 pub use wheel::{Discretisation, PairedDiscretisation, PlantModel};
 
 /// Plant signals at one instant. Index 0 = right, 1 = left.
@@ -134,6 +134,14 @@ impl Plant {
     pub fn step(&mut self, u: [f64; 2]) {
         let (ds, dphi) = self.advance_wheels(u);
         self.pose.advance_arc(ds, dphi);
+    }
+
+    /// [`step`](Self::step), and in the same instructions `other` along its arc of length
+    /// `other_ds` (m) turning by `other_dphi` (rad): the stepper moves the reference robot this way.
+    #[inline]
+    pub fn step_with(&mut self, u: [f64; 2], other: &mut TrackedPose, other_ds: f64, other_dphi: f64) {
+        let (ds, dphi) = self.advance_wheels(u);
+        advance_arcs(&mut self.pose, other, [ds, other_ds], [dphi, other_dphi]);
     }
 
     /// Both drive trains over one tick; returns the robot's arc (Δs in m, Δφ in rad, eq. 2).
