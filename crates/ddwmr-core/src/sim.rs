@@ -153,7 +153,9 @@ impl Simulation {
             fault: sig.fault,
         };
         self.tick = self.tick.wrapping_add(1);
-        self.t = self.tick as f64 * self.dt;
+        // Through i64 (one instruction on x86-64, u64 takes a branchy sequence): exact for every
+        // tick below 2⁶³, i.e. for 5.8 million years at 50 kHz; saturated beyond.
+        self.t = self.tick.min(i64::MAX as u64) as i64 as f64 * self.dt;
         let plant = &mut self.plant;
         // The reference robot's arc is computed alongside the robot's, lane-wise.
         self.reference.advance_with(&self.scenario.trajectory, self.t, self.dt, |p, ds, dphi| {
