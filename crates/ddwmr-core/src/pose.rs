@@ -194,28 +194,81 @@ impl TrackedPose {
     }
 }
 
-/// [`TrackedPose::advance_arc`] of two poses at once (the robot's and the reference robot's in
-/// the stepper): `a` by (`ds[0]`, `dphi[0]`), `b` by (`ds[1]`, `dphi[1]`), lane-wise, so the
-/// arithmetic is shared; bit-for-bit the two single updates.
-#[inline]
-pub fn advance_arcs(a: &mut TrackedPose, b: &mut TrackedPose, ds: [f64; 2], dphi: [f64; 2]) {
-    let half = PerWheel(dphi) * PerWheel::splat(0.5);
-    if !(half.0[0].abs() < SMALL_ANGLE && half.0[1].abs() < SMALL_ANGLE) {
-        a.advance_arc(ds[0], dphi[0]);
-        b.advance_arc(ds[1], dphi[1]);
-        return;
+/// Two [`TrackedPose`]s side by side, lane 0 and lane 1 (the plant's robot and, in the
+/// stepper, the reference robot), advanced together: each operation of the arc update serves
+/// both, which halves its cost; each lane is bit-for-bit [`TrackedPose::advance_arc`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PosePair {
+    /// x, m.
+    pub x: PerWheel,
+    /// y, m.
+    pub y: PerWheel,
+    /// φ, rad.
+    pub phi: PerWheel,
+    /// sin φ.
+    pub sin: PerWheel,
+    /// cos φ.
+    pub cos: PerWheel,
+}
+
+impl PosePair {
+    /// Lane 0 at `a`, lane 1 at `b`.
+    pub fn new(a: Pose, b: Pose) -> Self {
+        let mut p = Self {
+            x: PerWheel::default(),
+            y: PerWheel::default(),
+            phi: PerWheel::default(),
+            sin: PerWheel::default(),
+            cos: PerWheel::default(),
+        };
+        p.set(0, TrackedPose::new(a));
+        p.set(1, TrackedPose::new(b));
+        p
     }
-    let (sh, ch) = small_sin_cos(half);
-    let chord = PerWheel(ds) * sinc_series(half * half);
-    let trig = (PerWheel::new(a.trig.sin, b.trig.sin), PerWheel::new(a.trig.cos, b.trig.cos));
-    let (ms, mc) = add_angles(trig, (sh, ch));
-    let (es, ec) = normalised(add_angles((ms, mc), (sh, ch)));
-    let x = PerWheel::new(a.pose.x, b.pose.x) + chord * mc;
-    let y = PerWheel::new(a.pose.y, b.pose.y) + chord * ms;
-    let phi = PerWheel::new(a.pose.phi, b.pose.phi) + PerWheel(dphi);
-    for (j, p) in [a, b].into_iter().enumerate() {
-        p.pose = Pose::new(x.0[j], y.0[j], phi.0[j]);
-        p.trig = Trig { sin: es.0[j], cos: ec.0[j] };
+
+    /// Lane `j` (0 or 1).
+    #[inline]
+    pub fn get(&self, j: usize) -> TrackedPose {
+        let j = j & 1;
+        TrackedPose {
+            pose: Pose::new(self.x.0[j], self.y.0[j], self.phi.0[j]),
+            trig: Trig { sin: self.sin.0[j], cos: self.cos.0[j] },
+        }
+    }
+
+    /// Sets lane `j` (0 or 1).
+    pub fn set(&mut self, j: usize, p: TrackedPose) {
+        let j = j & 1;
+        (self.x.0[j], self.y.0[j], self.phi.0[j]) = (p.pose.x, p.pose.y, p.pose.phi);
+        (self.sin.0[j], self.cos.0[j]) = (p.trig.sin, p.trig.cos);
+    }
+
+    /// Advances lane j along an arc of length `ds.0[j]` (m) turning by `dphi.0[j]` (rad).
+    #[inline]
+    pub fn advance_arcs(&mut self, ds: PerWheel, dphi: PerWheel) {
+        let half = dphi * PerWheel::splat(0.5);
+        if !(half.0[0].abs() < SMALL_ANGLE && half.0[1].abs() < SMALL_ANGLE) {
+            return self.advance_arcs_libm(ds, dphi);
+        }
+        let (sh, ch) = small_sin_cos(half);
+        let chord = ds * sinc_series(half * half);
+        let (ms, mc) = add_angles((self.sin, self.cos), (sh, ch));
+        let (es, ec) = normalised(add_angles((ms, mc), (sh, ch)));
+        self.x += chord * mc;
+        self.y += chord * ms;
+        self.phi += dphi;
+        self.sin = es;
+        self.cos = ec;
+    }
+
+    /// A turn of ≥ [`SMALL_ANGLE`] in either lane: each lane on its own (libm where needed).
+    #[cold]
+    fn advance_arcs_libm(&mut self, ds: PerWheel, dphi: PerWheel) {
+        for j in 0..2 {
+            let mut p = self.get(j);
+            p.advance_arc(ds.0[j], dphi.0[j]);
+            self.set(j, p);
+        }
     }
 }
 
@@ -271,18 +324,18 @@ mod tests {
 
     #[test]
     fn paired_arcs_equal_single_arcs_bit_for_bit() {
-        let (mut a, mut b) =
+        let (mut a1, mut b1) =
             (TrackedPose::new(Pose::new(0.1, 0.2, 0.3)), TrackedPose::new(Pose::new(-1.0, 0.5, -2.0)));
-        let (mut a1, mut b1) = (a, b);
+        let mut pair = PosePair::new(a1.pose, b1.pose);
         for k in 0..20_000u32 {
             // Mostly small turns, now and then one lane (or both) large enough for libm.
             let big = |m: u32| if k % m == 0 { 0.01 } else { 0.0 };
             let ds = [1e-5 * f64::from(k % 5), 2e-5];
             let dphi = [2e-5 * (f64::from(k % 13) - 6.0) + big(997), -3e-5 + big(1499)];
-            advance_arcs(&mut a, &mut b, ds, dphi);
+            pair.advance_arcs(PerWheel(ds), PerWheel(dphi));
             a1.advance_arc(ds[0], dphi[0]);
             b1.advance_arc(ds[1], dphi[1]);
-            assert_eq!((a, b), (a1, b1), "tick {k}");
+            assert_eq!((pair.get(0), pair.get(1)), (a1, b1), "tick {k}");
         }
     }
 

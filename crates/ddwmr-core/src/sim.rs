@@ -89,8 +89,10 @@ pub struct Simulation {
     cfg: SimConfig,
     scenario: Scenario,
     schedule: Schedule,
+    /// The plant; its companion pose is the reference robot's (moved with the robot's).
     plant: Plant,
     ctrl: Controller,
+    /// The reference velocities and cursor (its own pose is not used here).
     reference: ReferenceRobot,
     tick: u64,
     /// t of `tick`, k·dt (kept so that each step converts one tick count, not two).
@@ -127,12 +129,13 @@ impl Simulation {
         let t = self.t;
         let st = self.plant.state();
         let refs = self.reference.now;
-        let pose_ref = self.reference.pose;
+        let reference = self.plant.companion();
+        let pose_ref = reference.pose;
         let sig = self.ctrl.update_with_trig(
             &Measurement::from(&st),
             self.plant.heading_trig(),
             &pose_ref,
-            self.reference.trig,
+            reference.trig,
             &refs,
         );
         let rec = Record {
@@ -156,11 +159,8 @@ impl Simulation {
         // Through i64 (one instruction on x86-64, u64 takes a branchy sequence): exact for every
         // tick below 2⁶³, i.e. for 5.8 million years at 50 kHz; saturated beyond.
         self.t = self.tick.min(i64::MAX as u64) as i64 as f64 * self.dt;
-        let plant = &mut self.plant;
-        // The reference robot's arc is computed alongside the robot's, lane-wise.
-        self.reference.advance_with(&self.scenario.trajectory, self.t, self.dt, |p, ds, dphi| {
-            plant.step_with(sig.u, p, ds, dphi)
-        });
+        let (ds, dphi) = self.reference.next_arc(&self.scenario.trajectory, self.t, self.dt);
+        self.plant.step_with(sig.u, ds, dphi);
         rec
     }
 

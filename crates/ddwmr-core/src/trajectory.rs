@@ -230,27 +230,22 @@ impl ReferenceRobot {
     /// Advances from t_k to `t_next` = t_{k+1} = (k+1)·dt.
     #[inline]
     pub fn advance(&mut self, traj: &Trajectory, t_next: f64, dt: f64) {
-        self.advance_with(traj, t_next, dt, |p, ds, dphi| p.advance_arc(ds, dphi));
+        let (ds, dphi) = self.next_arc(traj, t_next, dt);
+        let mut tp = TrackedPose { pose: self.pose, trig: self.trig };
+        tp.advance_arc(ds, dphi);
+        (self.pose, self.trig) = (tp.pose, tp.trig);
     }
 
-    /// [`advance`](Self::advance) with the arc update done by `arc(pose, Δs*, Δφ*)`, which must
-    /// be [`TrackedPose::advance_arc`]'s (the stepper shares it with the robot's, see
-    /// [`Plant::step_with`](crate::plant::Plant::step_with)).
+    /// The references at `t_next` = t_{k+1} become the current ones; returns the arc from t_k to
+    /// t_next, (Δs* in m, Δφ* in rad), without moving [`pose`](Self::pose): for a caller that
+    /// moves the pose elsewhere (the stepper, in the plant's companion lane).
     #[inline]
-    pub fn advance_with(
-        &mut self,
-        traj: &Trajectory,
-        t_next: f64,
-        dt: f64,
-        arc: impl FnOnce(&mut TrackedPose, f64, f64),
-    ) {
+    pub fn next_arc(&mut self, traj: &Trajectory, t_next: f64, dt: f64) -> (f64, f64) {
         let next = self.cursor.eval(traj, t_next);
         let ds = 0.5 * (self.now.v + next.v) * dt;
         let dphi = 0.5 * (self.now.w + next.w) * dt;
-        let mut tp = TrackedPose { pose: self.pose, trig: self.trig };
-        arc(&mut tp, ds, dphi);
-        (self.pose, self.trig) = (tp.pose, tp.trig);
         self.now = next;
+        (ds, dphi)
     }
 }
 

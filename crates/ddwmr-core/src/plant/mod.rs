@@ -10,7 +10,7 @@ use crate::wheels::{Lane, PerWheel};
 
 use crate::error::{positive, Result};
 use crate::params::Params;
-use crate::pose::{advance_arcs, Pose, TrackedPose, Trig};
+use crate::pose::{Pose, PosePair, TrackedPose, Trig};
 pub use wheel::{Discretisation, PairedDiscretisation, PlantModel};
 
 /// Plant signals at one instant. Index 0 = right, 1 = left.
@@ -37,7 +37,9 @@ pub struct Plant {
     squarings: u32,
     /// State s (i, v, i_a, ω) of both wheels in `x[s]`.
     x: [PerWheel; 4],
-    pose: TrackedPose,
+    /// The robot's pose in lane 0; lane 1 is a companion pose moved by the same instructions
+    /// (the stepper's reference robot, see [`Plant::step_with`]), else left where it is.
+    poses: PosePair,
     disc: [Discretisation; 2],
     /// `disc` interleaved for the step.
     paired: PairedDiscretisation,
@@ -61,7 +63,7 @@ impl Plant {
             dt,
             squarings: 0,
             x: [PerWheel::default(); 4],
-            pose: TrackedPose::new(pose),
+            poses: PosePair::new(pose, Pose::default()),
             disc: [Discretisation {
                 phi: Matrix4::identity(),
                 gamma: Vector4::zeros(),
@@ -132,16 +134,27 @@ impl Plant {
     /// [0, 1] (a fraction acts as an averaged switch); NaN counts as open (0).
     #[inline]
     pub fn step(&mut self, u: [f64; 2]) {
-        let (ds, dphi) = self.advance_wheels(u);
-        self.pose.advance_arc(ds, dphi);
+        self.step_with(u, 0.0, 0.0);
     }
 
-    /// [`step`](Self::step), and in the same instructions `other` along its arc of length
-    /// `other_ds` (m) turning by `other_dphi` (rad): the stepper moves the reference robot this way.
+    /// [`step`](Self::step), moving the companion pose along an arc of length `companion_ds`
+    /// (m) that turns by `companion_dphi` (rad) in the same instructions (the stepper moves the
+    /// reference robot this way: one lane-wise arc update serves both).
     #[inline]
-    pub fn step_with(&mut self, u: [f64; 2], other: &mut TrackedPose, other_ds: f64, other_dphi: f64) {
+    pub fn step_with(&mut self, u: [f64; 2], companion_ds: f64, companion_dphi: f64) {
         let (ds, dphi) = self.advance_wheels(u);
-        advance_arcs(&mut self.pose, other, [ds, other_ds], [dphi, other_dphi]);
+        self.poses.advance_arcs(PerWheel::new(ds, companion_ds), PerWheel::new(dphi, companion_dphi));
+    }
+
+    /// The companion pose and the sin and cos of its heading.
+    #[inline]
+    pub fn companion(&self) -> TrackedPose {
+        self.poses.get(1)
+    }
+
+    /// Places the companion pose.
+    pub fn set_companion(&mut self, pose: Pose) {
+        self.poses.set(1, TrackedPose::new(pose));
     }
 
     /// Both drive trains over one tick; returns the robot's arc (Δs in m, Δφ in rad, eq. 2).
@@ -160,20 +173,21 @@ impl Plant {
     #[inline]
     pub fn state(&self) -> PlantState {
         let [i, v, ia, omega] = self.x;
-        PlantState { pose: self.pose.pose, i: i.0, v: v.0, ia: ia.0, omega: omega.0 }
+        let pose = Pose::new(self.poses.x.0[0], self.poses.y.0[0], self.poses.phi.0[0]);
+        PlantState { pose, i: i.0, v: v.0, ia: ia.0, omega: omega.0 }
     }
 
     /// sin and cos of the robot's heading, carried along with it (saves the controller a libm
     /// call per tick).
     #[inline]
     pub fn heading_trig(&self) -> Trig {
-        self.pose.trig
+        Trig { sin: self.poses.sin.0[0], cos: self.poses.cos.0[0] }
     }
 
     /// Back to rest at `pose` with nominal R and E.
     pub fn reset(&mut self, pose: Pose) {
         self.x = [PerWheel::default(); 4];
-        self.pose = TrackedPose::new(pose);
+        self.poses = PosePair::new(pose, Pose::default());
         self.set_scales([1.0; 2], [1.0; 2]);
     }
 
