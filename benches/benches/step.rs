@@ -1,7 +1,8 @@
 //! Criterion benchmark of one full closed-loop step (both wheels, all levels, plant, pose) on the
 //! paper's nominal 16.8 s run at 50 kHz. The loop restarts at t = 0 when the run ends: stepping on
 //! past the trajectory lets the resting states decay into subnormal floats, whose arithmetic is
-//! many times slower on x86 and would measure that instead of the step.
+//! many times slower on x86 and would measure that instead of the step. (The core now keeps its
+//! states out of the subnormal range; `closed_loop_step_at_rest` measures the step at rest.)
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -36,5 +37,19 @@ fn closed_loop_step(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, closed_loop_step);
+/// The same step with the robot at rest long after the trajectory ended (t ≥ 30 s): what a
+/// controller idling on its setpoint costs. Before the states were kept out of the subnormal
+/// range this was ~15× slower than the step in motion; it must now cost the same.
+fn closed_loop_step_at_rest(c: &mut Criterion) {
+    for (name, kind) in [("switched", ControllerKind::Switched), ("average", ControllerKind::Average)] {
+        let cfg = SimConfig::paper(kind, 50_000.0);
+        let mut sim = Simulation::new(cfg, &Scenario::nominal()).expect("paper configuration is valid");
+        for _ in 0..sim.ticks_for(30.0) {
+            sim.step();
+        }
+        c.bench_function(&format!("closed_loop_step_at_rest/{name}"), |b| b.iter(|| black_box(sim.step())));
+    }
+}
+
+criterion_group!(benches, closed_loop_step, closed_loop_step_at_rest);
 criterion_main!(benches);
