@@ -1,5 +1,6 @@
-"""The plain-Python baseline of benches/python/baseline.py runs the same closed loop as the core:
-same switch decisions on every tick and the same final pose (to 1e-6 m; in practice ~1e-15)."""
+"""The pure-Python baselines of benches/python/baseline.py (plain floats, and numpy vectors) run
+the same closed loop as the core: same switch decisions on every tick and the same final pose
+(to 1e-6 m; in practice ~1e-15)."""
 
 from __future__ import annotations
 
@@ -43,10 +44,11 @@ CASES = [(name, (0.0, 0.0, 0.0)) for name in _scenarios()] + [
 ]
 
 
+@pytest.mark.parametrize("runner", [baseline.run_baseline, baseline.run_numpy], ids=["floats", "numpy"])
 @pytest.mark.parametrize(("name", "pose"), CASES)
-def test_baseline_matches_core(name: str, pose: tuple[float, float, float]) -> None:
+def test_baseline_matches_core(name: str, pose: tuple[float, float, float], runner: Any) -> None:
     scenario = _scenarios()[name]
-    res = baseline.run_baseline(SECONDS, RATE_HZ, scenario, initial_pose=pose)  # type: ignore[arg-type]
+    res = runner(SECONDS, RATE_HZ, scenario, initial_pose=pose)
     sim = ddwmr.Simulation("switched", scenario, rate_hz=RATE_HZ, initial_pose=pose)
     out = sim.run(seconds=SECONDS)
     after = sim.step()  # its pose is the state after the last step of run()

@@ -17,8 +17,11 @@ Same model and conventions as the ``ddwmr`` core (DESIGN.md), so the two agree t
 - within tick k: apply the scenario change due at t_k, read the plant at t_k, run the three
   levels, hold u_k over [t_k, t_{k+1}), advance the plant, then the reference robot.
 
-Floats and ``math`` in the loop; numpy only for the 4×4 discretisation. :func:`closed_loop` is
-written so that numba can compile the same source unchanged (:func:`run_numba`, optional).
+Two ways of writing it: :func:`closed_loop` in plain floats and ``math``, hand-unrolled (numpy
+only for the 4×4 discretisation; the fastest pure Python we know, and written so that numba can
+compile the same source unchanged, :func:`run_numba`, optional), and :func:`closed_loop_numpy`
+with numpy vectors, ``Phi @ x + Gamma * w`` per wheel and the wheels' laws on arrays of two, as
+most users write a simulation (:func:`run_numpy`). Both agree with the core to rounding.
 """
 
 from __future__ import annotations
@@ -445,6 +448,157 @@ def run_baseline(
     pose0 = (float(initial_pose[0]), float(initial_pose[1]), float(initial_pose[2]))
     out = closed_loop(n, dt, segs, tables, ticks, ids, volts, int(init[0][0]), int(init[0][1]), pose0, u_r, u_l)
     return _result(n, dt, out, u_r, u_l, len(tables))
+
+
+# --- the same loop with numpy arrays, the way most users write it -------------------------------
+
+
+def closed_loop_numpy(
+    n: int,
+    dt: float,
+    segs: list[list[float]],
+    tables: list[list[float]],
+    ev_tick: list[int],
+    ev_table: list[list[int]],
+    ev_volts: list[list[float]],
+    table0: tuple[int, int],
+    pose0: tuple[float, float, float],
+    u_out: np.ndarray,
+) -> tuple[float, ...]:
+    """:func:`closed_loop` written with numpy: each wheel's state is a vector advanced by
+    ``Phi @ x + Gamma * w``, the two wheels' control laws are evaluated on arrays of two (clip,
+    where), the robot-level parts use ``math`` on floats. Same equations, same order of events
+    within a tick; ``u_out`` (shape (n, 2)) receives the switch states. Returns what
+    :func:`closed_loop` returns."""
+    phis = [np.array(t[:16]).reshape(4, 4) for t in tables]
+    gammas = [np.array(t[16:20]) for t in tables]
+    psis = [np.array(t[20:24]) for t in tables]
+    upss = [t[24] for t in tables]
+
+    r, l = R_WHEEL, L_HALF
+    alpha = 1.0 / K3
+    kp_w, ki_w = 2.0 * ZETA1 * WN1, WN1 * WN1
+    zeta = 1.0 / np.array(TAU)
+    phi_m = np.array(K_MOTOR) / np.array(TAU)
+    e_max = np.array(E_SUPPLY)
+    cap = np.array(C_BUCK)
+    inv_load = 1.0 / np.array(R_LOAD)
+    gain = 1.0 / (TD + dt)
+    inv_r = 1.0 / r
+
+    x = [np.zeros(4), np.zeros(4)]  # per wheel [i, v, i_a, ω]
+    tab = list(table0)
+    supply = np.array(E_SUPPLY, dtype=float)
+    px, py, pphi = pose0
+    int_w = np.zeros(2)
+    int_v = np.zeros(2)
+    z_w = np.zeros(2)
+    z_v = np.zeros(2)
+    w_ref = np.zeros(2)
+    theta = np.zeros(2)
+    rx, ry, rphi = 0.0, 0.0, 0.0
+    seg, nseg = 0, len(segs)
+    v_star_prev, w_star_prev = 0.0, 0.0
+    ev, nev = 0, len(ev_tick)
+    last: tuple[float, ...] = ()
+    e1 = e2 = e3 = 0.0
+
+    for k in range(n + 1):
+        t = k * dt
+        if seg < nseg and t >= segs[seg][1]:
+            seg += 1
+        if seg >= nseg:
+            v_star, w_star = segs[nseg - 1][3], segs[nseg - 1][5]
+        else:
+            sg = segs[seg]
+            s = min(max((t - sg[0]) * sg[6], 0.0), 1.0)
+            p = s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
+            v_star = sg[2] + (sg[3] - sg[2]) * p
+            w_star = sg[4] + (sg[5] - sg[4]) * p
+        if k > 0:
+            ds = 0.5 * (v_star_prev + v_star) * dt
+            dphi = 0.5 * (w_star_prev + w_star) * dt
+            half = 0.5 * dphi
+            f = 1.0 - half * half / 6.0 if abs(half) < 1e-4 else math.sin(half) / half
+            rx += ds * f * math.cos(rphi + half)
+            ry += ds * f * math.sin(rphi + half)
+            rphi += dphi
+        if k == n:
+            break
+        v_star_prev, w_star_prev = v_star, w_star
+
+        if ev < nev and ev_tick[ev] == k:
+            tab = list(ev_table[ev])
+            supply = np.array(ev_volts[ev], dtype=float)
+            ev += 1
+
+        # high level
+        sp, cp = math.sin(pphi), math.cos(pphi)
+        dx, dy, dp = rx - px, ry - py, rphi - pphi
+        e1 = K2 * (cp * dx + sp * dy)
+        e2 = K2 * (cp * dy - sp * dx) + alpha * dp
+        e3 = dp
+        common = v_star * math.cos(e3) + K1 * e1
+        turn = v_star * l * K2 * e2 + l * (w_star + K3 * math.sin(e3))
+        w_ref = (common + np.array([turn, -turn])) * inv_r
+
+        # medium level, both wheels at once
+        om = np.array([x[0][3], x[1][3]])
+        if k == 0:
+            z_w = w_ref.copy()
+        wr_dot = (w_ref - z_w) * gain
+        z_w = w_ref - TD * wr_dot
+        raw = (wr_dot - kp_w * (om - w_ref) - ki_w * int_w + zeta * om) / phi_m
+        theta = np.clip(raw, 0.0, e_max)
+        int_w = np.where(theta == raw, int_w + (om - w_ref) * dt, int_w)
+
+        # low level
+        vol = np.array([x[0][1], x[1][1]])
+        cur = np.array([x[0][0], x[1][0]])
+        if k == 0:
+            z_v = theta.copy()
+        th_dot = (theta - z_v) * gain
+        z_v = theta - TD * th_dot
+        i_star = cap * th_dot + theta * inv_load + KP_V * (theta - vol) + KI_V * int_v
+        u = np.where(cur - i_star >= 0.0, 0.0, 1.0)
+        int_v = int_v + (theta - vol) * dt
+        u_out[k] = u
+
+        if k == n - 1:
+            last = (px, py, pphi, rx, ry, rphi, om[0], om[1], vol[0], vol[1], cur[0], cur[1])
+
+        # plant: x⁺ = Φx + Γw per wheel, Δθ = ψ_ω·x + υ_ω·w
+        w = supply * u
+        dth = [0.0, 0.0]
+        for j in range(2):
+            dth[j] = float(psis[tab[j]] @ x[j] + upss[tab[j]] * w[j])
+            x[j] = phis[tab[j]] @ x[j] + gammas[tab[j]] * w[j]
+
+        ds = 0.5 * r * (dth[0] + dth[1])
+        dphi = r * (dth[0] - dth[1]) / (2.0 * l)
+        half = 0.5 * dphi
+        f = 1.0 - half * half / 6.0 if abs(half) < 1e-4 else math.sin(half) / half
+        px += ds * f * math.cos(pphi + half)
+        py += ds * f * math.sin(pphi + half)
+        pphi += dphi
+
+    ctrl = (e1, e2, e3, float(w_ref[0]), float(w_ref[1]), float(theta[0]), float(theta[1]))
+    return tuple(float(v) for v in last) + ctrl + (px, py, pphi)
+
+
+def run_numpy(
+    seconds: float,
+    rate_hz: float,
+    scenario: str | ScenarioLike = "nominal",
+    *,
+    initial_pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
+) -> BaselineResult:
+    """:func:`run_baseline` with the numpy-style loop :func:`closed_loop_numpy`."""
+    dt, n, segs, (tables, ticks, ids, volts, init) = _prepare(seconds, rate_hz, scenario)
+    u = np.zeros((n, 2))
+    pose0 = (float(initial_pose[0]), float(initial_pose[1]), float(initial_pose[2]))
+    out = closed_loop_numpy(n, dt, segs, tables, ticks, ids, volts, (int(init[0][0]), int(init[0][1])), pose0, u)
+    return _result(n, dt, out, u[:, 0].tolist(), u[:, 1].tolist(), len(tables))
 
 
 # --- optional: the same source compiled by numba --------------------------------------------------

@@ -1,10 +1,12 @@
-"""ddwmr against the plain-Python baseline (``baseline.py``) on the same scenario, in one process.
+"""ddwmr against the pure-Python baselines (``baseline.py``) on the same scenario, in one process.
 
 Runs ``ddwmr.Simulation("switched", scenario, rate_hz=...).run(seconds=...)`` (median of
-``--repeats``, each on a fresh simulation built outside the timed region) and
-:func:`baseline.run_baseline` once (it is slow), both timed with ``time.perf_counter``; prints the
-speed ratio and checks that the final poses agree to ``--tol`` metres (and reports how many switch
-states differ). When numba is importable (optional) the same loop compiled by numba is timed too
+``--repeats``, each on a fresh simulation built outside the timed region), then once each (they
+are slow) :func:`baseline.run_baseline` (the loop in plain floats, hand-unrolled) and
+:func:`baseline.run_numpy` (the same loop written with numpy vectors, ``Phi @ x`` per wheel, as
+most users write it), all timed with ``time.perf_counter``; prints the speed ratios and checks
+that the final poses agree to ``--tol`` metres (and reports how many switch states differ).
+When numba is importable (optional) the plain-float loop compiled by numba is timed too
 (compilation excluded) and checked the same way. Exits 1 when a pose disagrees. Usage::
 
     python benches/python/compare.py                                   # 2 s at 50 kHz, nominal
@@ -98,6 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     t_dd = statistics.median(times)
     print(timing("ddwmr run()", t_dd, n, f"median of {a.repeats}"))
 
+    t_dec = math.nan
     if a.decimate > 1:
         dec: list[float] = []
         for _ in range(a.repeats):
@@ -113,8 +116,19 @@ def main(argv: list[str] | None = None) -> int:
     res = baseline.run_baseline(a.seconds, a.rate, a.scenario)
     t_py = time.perf_counter() - t0
     note = f"1 run, {res['discretisations']} expm: {verdict(t_py, t_dd)}"
-    print(timing("plain Python", t_py, n, note))
+    if a.decimate > 1:
+        note += f", run(decimate={a.decimate}) {t_py / t_dec:.0f}x"
+    print(timing("plain Python (floats)", t_py, n, note))
     ok = check("plain Python", res, trace, after, a.tol)
+
+    t0 = time.perf_counter()
+    res_np = baseline.run_numpy(a.seconds, a.rate, a.scenario)
+    t_np = time.perf_counter() - t0
+    note = f"1 run, Phi @ x per wheel: {verdict(t_np, t_dd)}"
+    if a.decimate > 1:
+        note += f", run(decimate={a.decimate}) {t_np / t_dec:.0f}x"
+    print(timing("Python with numpy", t_np, n, note))
+    ok = check("Python with numpy", res_np, trace, after, a.tol) and ok
 
     if not a.no_numba and baseline.numba_available():
         t0 = time.perf_counter()
