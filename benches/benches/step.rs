@@ -26,7 +26,7 @@ fn closed_loop_step(c: &mut Criterion) {
                     let chunk = left.min(end - sim.tick());
                     let start = Instant::now();
                     for _ in 0..chunk {
-                        black_box(sim.step());
+                        black_box(&sim.step());
                     }
                     total += start.elapsed();
                     left -= chunk;
@@ -47,7 +47,9 @@ fn closed_loop_step_at_rest(c: &mut Criterion) {
         for _ in 0..sim.ticks_for(30.0) {
             sim.step();
         }
-        c.bench_function(&format!("closed_loop_step_at_rest/{name}"), |b| b.iter(|| black_box(sim.step())));
+        c.bench_function(&format!("closed_loop_step_at_rest/{name}"), |b| {
+            b.iter(|| black_box(&sim.step()).pose.x)
+        });
     }
 }
 

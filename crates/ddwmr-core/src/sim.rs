@@ -121,7 +121,6 @@ impl Simulation {
     }
 
     /// Advances one base tick and returns its record.
-    #[inline]
     pub fn step(&mut self) -> Record {
         if let Some((r, e)) = self.schedule.due(self.tick) {
             self.plant.set_scales(r, e);

@@ -102,23 +102,21 @@ pub trait Lane:
     fn flush_tiny(self) -> Self;
 }
 
-/// States of decaying filters and of the plant below this magnitude are set to 0 (those between
-/// it and 2·10⁻¹³⁴ are rounded to multiples of 2·10⁻¹⁶⁶; larger ones are untouched). Left
+/// States of decaying filters and of the plant below this magnitude are set to exactly 0. Left
 /// alone, a state at rest decays into subnormal floats, whose arithmetic costs ~100 cycles per
-/// operation on x86: a robot standing still made every step ~15× slower. 10⁻¹⁶⁶ of any SI unit
-/// here is physically nothing, and far enough above the subnormal range (10⁻³⁰⁸) that no product
-/// with a coefficient of the model can fall into it.
-pub const TINY: f64 = FLUSH / 9_007_199_254_740_992.0 / 2.0;
-
-/// Adding and subtracting this leaves every |v| > 2⁵⁴·FLUSH (≈ 2·10⁻¹³⁴) exactly as it is (it
-/// is below half an ulp of v), sends every |v| < 2⁻⁵⁴·FLUSH to 0 and rounds the few in between
-/// to multiples of ulp(FLUSH) ≈ 2·10⁻¹⁶⁶ (normal numbers): two instructions per lane pair,
-/// half of a compare-and-select.
-const FLUSH: f64 = 1e-150;
+/// operation on x86 (a robot standing still made every step ~15× slower); so do products that
+/// underflow, such as the square of a turn computed from such a state. 10⁻¹⁴⁰ of any SI unit here
+/// is physically nothing, and high enough that the products the step forms from a state above it
+/// (with coefficients ≥ 10⁻¹²; the square of a per-tick turn) stay normal numbers.
+pub const TINY: f64 = 1e-140;
 
 #[inline(always)]
 fn flush(v: f64) -> f64 {
-    (v + FLUSH) - FLUSH
+    if v.abs() < TINY {
+        0.0
+    } else {
+        v
+    }
 }
 
 impl Lane for f64 {
@@ -160,18 +158,13 @@ mod tests {
         assert_eq!(a.sum(), -0.5);
         assert_eq!(a.zip(b, f64::max).0, [1.5, 3.0]);
         assert_eq!(core::mem::align_of::<PerWheel>(), 16);
-        // Below TINY: 0. Above 2⁵⁴·FLUSH: untouched. Between: a normal number within ulp(FLUSH).
+        // Below TINY: 0; from TINY up: untouched.
         let f = PerWheel::new(TINY * 0.99, -TINY * 0.99).flush_tiny();
         assert_eq!(f.0, [0.0, 0.0]);
         assert_eq!((-1e-300f64).flush_tiny(), 0.0);
         assert_eq!(f64::from_bits(1).flush_tiny(), 0.0);
-        for v in [2e-134, -3.7e-120, 1e-20, 0.3, -12.5, 1e300, f64::MAX] {
+        for v in [TINY, -TINY, 2e-134, -3.7e-120, 1e-20, 0.3, -12.5, 1e300, f64::MAX] {
             assert_eq!(v.flush_tiny(), v);
-        }
-        let ulp = FLUSH * f64::EPSILON;
-        for v in [1e-160, -4.2e-155, 1e-140] {
-            let g = v.flush_tiny();
-            assert!(g.is_normal() && (g - v).abs() <= ulp.max(v.abs() * f64::EPSILON), "{v} -> {g}");
         }
         assert!(f64::NAN.flush_tiny().is_nan() && f64::INFINITY.flush_tiny() == f64::INFINITY);
         assert_eq!(f64::NEG_INFINITY.flush_tiny(), f64::NEG_INFINITY);

@@ -74,8 +74,8 @@ mod tests {
     #[test]
     fn decay_at_rest_never_reaches_subnormal_floats() {
         // Input dropped to 0 and held: z decays geometrically (×0.98 per tick) towards 0 and
-        // would end as a subnormal float (slow arithmetic on every later tick); the flush keeps
-        // it on a grid of normal numbers (or 0) below 10⁻¹⁶⁰.
+        // would end as a subnormal float (slow arithmetic on every later tick); the flush ends
+        // the decay at exactly 0.
         let c = DerivCoef::new(1e-3, 2e-5);
         let mut d = DirtyDerivative::default();
         d.update(1.0, &c);
@@ -84,7 +84,7 @@ mod tests {
             assert!(out == 0.0 || out.is_normal(), "{out:e}");
             assert!(d.z == 0.0 || d.z.is_normal(), "{:e}", d.z);
         }
-        assert!(d.z.abs() < 1e-160, "{:e}", d.z);
+        assert_eq!(d.z, 0.0);
         // Without the flush the same decay does reach them (so the test can fail).
         let mut z = 1.0f64;
         for _ in 0..200_000 {
