@@ -66,14 +66,27 @@ impl From<&Record> for Sample {
     }
 }
 
+/// |wrap_angle(e)|, rad: equal to |e| for |e| ≤ π (also at ±π), so the wrap (a division and a
+/// rounding) is only computed beyond.
+#[inline]
+fn abs_wrapped(e: f64) -> f64 {
+    if e.abs() <= core::f64::consts::PI {
+        e.abs()
+    } else {
+        wrap_angle(e).abs()
+    }
+}
+
 /// Streaming accumulator.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MetricsAccumulator {
     t_start: f64,
     n: u64,
     sum_pos2: f64,
-    max_pos: f64,
-    end_pos: f64,
+    /// Largest and last squared position error, m² (square roots taken in `finish`: sqrt is
+    /// monotonic and correctly rounded, so this is exactly the max and last of the errors).
+    max_pos2: f64,
+    end_pos2: f64,
     max_head: f64,
     sum_w2: [f64; 2],
     sum_v2: [f64; 2],
@@ -96,8 +109,8 @@ impl MetricsAccumulator {
             t_start,
             n: 0,
             sum_pos2: 0.0,
-            max_pos: 0.0,
-            end_pos: 0.0,
+            max_pos2: 0.0,
+            end_pos2: 0.0,
             max_head: 0.0,
             sum_w2: [0.0; 2],
             sum_v2: [0.0; 2],
@@ -114,7 +127,7 @@ impl MetricsAccumulator {
         let dx = s.pose_ref.x - s.pose.x;
         let dy = s.pose_ref.y - s.pose.y;
         let pos2 = dx * dx + dy * dy;
-        self.end_pos = sqrt(pos2);
+        self.end_pos2 = pos2;
         if !(s.t >= self.t_start) {
             return;
         }
@@ -125,8 +138,8 @@ impl MetricsAccumulator {
         self.n += 1;
         self.t_last = s.t;
         self.sum_pos2 += pos2;
-        self.max_pos = self.max_pos.max(self.end_pos);
-        self.max_head = self.max_head.max(wrap_angle(s.pose_ref.phi - s.pose.phi).abs());
+        self.max_pos2 = self.max_pos2.max(pos2);
+        self.max_head = self.max_head.max(abs_wrapped(s.pose_ref.phi - s.pose.phi));
         for j in 0..2 {
             let dw = s.omega[j] - s.omega_ref[j];
             let dv = s.v[j] - s.v_ref[j];
@@ -145,14 +158,14 @@ impl MetricsAccumulator {
 
     /// The metrics so far.
     pub fn finish(&self) -> Metrics {
-        let mut m = Metrics { pos_err_end: self.end_pos, samples: self.n, ..Metrics::default() };
+        let mut m = Metrics { pos_err_end: sqrt(self.end_pos2), samples: self.n, ..Metrics::default() };
         if self.n == 0 {
             return m;
         }
         let n = self.n as f64;
         let duration = self.t_last - self.t_first;
         m.pos_err_rms = sqrt(self.sum_pos2 / n);
-        m.pos_err_max = self.max_pos;
+        m.pos_err_max = sqrt(self.max_pos2);
         m.heading_err_max = self.max_head;
         for j in 0..2 {
             m.omega_err_rms[j] = sqrt(self.sum_w2[j] / n);
@@ -167,6 +180,16 @@ impl MetricsAccumulator {
 mod tests {
     use super::*;
     use crate::pose::Pose;
+
+    #[test]
+    fn abs_wrapped_is_the_wrapped_magnitude() {
+        use core::f64::consts::PI;
+        let edges = [PI, -PI, f64::from_bits(PI.to_bits() - 1), f64::from_bits(PI.to_bits() + 1), 0.0, -0.0];
+        let sweep = (0..20_001).map(|k| -4.0 * PI + f64::from(k) * (8.0 * PI / 20_000.0));
+        for e in edges.into_iter().chain(edges.map(|e| -e)).chain(sweep) {
+            assert_eq!(abs_wrapped(e), wrap_angle(e).abs(), "e = {e:e}");
+        }
+    }
 
     #[test]
     fn hand_made_trace() {
