@@ -112,23 +112,19 @@ def main(argv: list[str] | None = None) -> int:
         note = f"median of {a.repeats}; for reference: the same loop keeping every {a.decimate}th record"
         print(timing(f"ddwmr run(decimate={a.decimate})", t_dec, n, note))
 
-    t0 = time.perf_counter()
-    res = baseline.run_baseline(a.seconds, a.rate, a.scenario)
-    t_py = time.perf_counter() - t0
-    note = f"1 run, {res['discretisations']} expm: {verdict(t_py, t_dd)}"
-    if a.decimate > 1:
-        note += f", run(decimate={a.decimate}) {t_py / t_dec:.0f}x"
-    print(timing("plain Python (floats)", t_py, n, note))
-    ok = check("plain Python", res, trace, after, a.tol)
-
-    t0 = time.perf_counter()
-    res_np = baseline.run_numpy(a.seconds, a.rate, a.scenario)
-    t_np = time.perf_counter() - t0
-    note = f"1 run, Phi @ x per wheel: {verdict(t_np, t_dd)}"
-    if a.decimate > 1:
-        note += f", run(decimate={a.decimate}) {t_np / t_dec:.0f}x"
-    print(timing("Python with numpy", t_np, n, note))
-    ok = check("Python with numpy", res_np, trace, after, a.tol) and ok
+    ok = True
+    for label, runner, what in [
+        ("plain Python (floats)", baseline.run_baseline, "expm"),
+        ("Python with numpy", baseline.run_numpy, "expm, Phi @ x per wheel"),
+    ]:
+        t0 = time.perf_counter()
+        res = runner(a.seconds, a.rate, a.scenario)
+        t_py = time.perf_counter() - t0
+        note = f"1 run, {res['discretisations']} {what}: {verdict(t_py, t_dd)}"
+        if a.decimate > 1:
+            note += f", run(decimate={a.decimate}) {t_py / t_dec:.0f}x"
+        print(timing(label, t_py, n, note))
+        ok = check(label, res, trace, after, a.tol) and ok
 
     if not a.no_numba and baseline.numba_available():
         t0 = time.perf_counter()

@@ -81,6 +81,68 @@ pub struct Record {
     pub fault: bool,
 }
 
+impl Record {
+    /// Names of the float signals of [`values`](Self::values), in its order (index 0 = right:
+    /// `_r`, 1 = left: `_l`).
+    pub const SIGNALS: [&'static str; 24] = [
+        "t",
+        "x",
+        "y",
+        "phi",
+        "x_ref",
+        "y_ref",
+        "phi_ref",
+        "e1",
+        "e2",
+        "e3",
+        "omega_r",
+        "omega_l",
+        "omega_r_ref",
+        "omega_l_ref",
+        "v_r",
+        "v_l",
+        "v_r_ref",
+        "v_l_ref",
+        "i_r",
+        "i_l",
+        "ia_r",
+        "ia_l",
+        "u_r",
+        "u_l",
+    ];
+
+    /// The float signals named by [`SIGNALS`](Self::SIGNALS) (not `low`, `saturation`, `fault`).
+    pub fn values(&self) -> [f64; 24] {
+        let (p, q) = (self.pose, self.pose_ref);
+        [
+            self.t,
+            p.x,
+            p.y,
+            p.phi,
+            q.x,
+            q.y,
+            q.phi,
+            self.e[0],
+            self.e[1],
+            self.e[2],
+            self.omega[0],
+            self.omega[1],
+            self.omega_ref[0],
+            self.omega_ref[1],
+            self.v[0],
+            self.v[1],
+            self.v_ref[0],
+            self.v_ref[1],
+            self.i[0],
+            self.i[1],
+            self.ia[0],
+            self.ia[1],
+            self.u[0],
+            self.u[1],
+        ]
+    }
+}
+
 /// A closed-loop simulation. Construction validates everything; [`step`](Self::step) allocates
 /// nothing, cannot panic and does constant work (a scenario change adds one fixed-cost
 /// rediscretisation on the tick it happens).

@@ -225,34 +225,13 @@ fn resting_robot_never_computes_on_subnormal_floats() {
         let mut tiny_seen = 0u32;
         for _ in 0..sim.ticks_for(40.0) {
             let r = sim.step();
-            let all = [
-                r.pose.x,
-                r.pose.y,
-                r.pose.phi,
-                r.e[0],
-                r.e[1],
-                r.e[2],
-                r.omega[0],
-                r.omega[1],
-                r.omega_ref[0],
-                r.omega_ref[1],
-                r.v[0],
-                r.v[1],
-                r.v_ref[0],
-                r.v_ref[1],
-                r.i[0],
-                r.i[1],
-                r.ia[0],
-                r.ia[1],
-                r.low[0],
-                r.low[1],
-            ];
+            let signals = || r.values().into_iter().chain(r.low);
             assert!(
-                all.iter().all(|x| *x == 0.0 || x.is_normal()),
+                signals().all(|x| x == 0.0 || x.is_normal()),
                 "{kind:?}: subnormal at t = {}: {r:?}",
                 r.t
             );
-            tiny_seen += u32::from(all.iter().any(|x| *x != 0.0 && x.abs() < 1e-100));
+            tiny_seen += u32::from(signals().any(|x| x != 0.0 && x.abs() < 1e-100));
         }
         // The decay really happened (the check above was exercised on states near the limit).
         assert!(tiny_seen > 0, "{kind:?}: no state decayed below 1e-100");

@@ -238,60 +238,10 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
 // ---- records and traces -------------------------------------------------------------------
 
 /// Names of the closed-loop trace signals, in [`values`] order.
-const SIGNALS: [&str; 24] = [
-    "t",
-    "x",
-    "y",
-    "phi",
-    "x_ref",
-    "y_ref",
-    "phi_ref",
-    "e1",
-    "e2",
-    "e3",
-    "omega_r",
-    "omega_l",
-    "omega_r_ref",
-    "omega_l_ref",
-    "v_r",
-    "v_l",
-    "v_r_ref",
-    "v_l_ref",
-    "i_r",
-    "i_l",
-    "ia_r",
-    "ia_l",
-    "u_r",
-    "u_l",
-];
+const SIGNALS: [&str; 24] = core_::Record::SIGNALS;
 
 fn values(r: &core_::Record) -> [f64; 24] {
-    [
-        r.t,
-        r.pose.x,
-        r.pose.y,
-        r.pose.phi,
-        r.pose_ref.x,
-        r.pose_ref.y,
-        r.pose_ref.phi,
-        r.e[0],
-        r.e[1],
-        r.e[2],
-        r.omega[0],
-        r.omega[1],
-        r.omega_ref[0],
-        r.omega_ref[1],
-        r.v[0],
-        r.v[1],
-        r.v_ref[0],
-        r.v_ref[1],
-        r.i[0],
-        r.i[1],
-        r.ia[0],
-        r.ia[1],
-        r.u[0],
-        r.u[1],
-    ]
+    r.values()
 }
 
 /// The signals of one closed-loop tick (t_k, the state sampled then, and the u_k chosen).
