@@ -1,9 +1,11 @@
 //! A value per wheel, [right, left], with lane-wise arithmetic.
 //!
 //! Both wheels run the same equations with different numbers, so the stepper keeps their
-//! signals side by side: each operation below is one lane-wise instruction on SSE2/NEON (the
-//! compiler pairs the two lanes), which halves the arithmetic of the plant and of the medium and
+//! signals side by side: the compiler turns each operation below into one packed SSE2/NEON
+//! instruction where that pays, which halves the arithmetic of the plant and of the medium and
 //! low control levels without changing any result (each lane is exactly the scalar computation).
+//! The same two-lane type carries other pairs of like quantities: the robot's and the reference
+//! robot's pose in [`PosePair`](crate::pose::PosePair).
 
 use core::ops::{Add, AddAssign, Mul, Neg, Sub};
 

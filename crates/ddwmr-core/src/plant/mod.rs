@@ -38,7 +38,8 @@ pub struct Plant {
     /// State s (i, v, i_a, ω) of both wheels in `x[s]`.
     x: [PerWheel; 4],
     /// The robot's pose in lane 0; lane 1 is a companion pose moved by the same instructions
-    /// (the stepper's reference robot, see [`Plant::step_with`]), else left where it is.
+    /// (the stepper's reference robot, see [`Plant::step_with`]); it starts at the origin and
+    /// [`Plant::step`] leaves it there.
     poses: PosePair,
     disc: [Discretisation; 2],
     /// `disc` interleaved for the step.
@@ -131,7 +132,8 @@ impl Plant {
     }
 
     /// Advances one tick with switch states `u` = [u_r, u_l] held over it. Values are clamped to
-    /// [0, 1] (a fraction acts as an averaged switch); NaN counts as open (0).
+    /// [0, 1] (a fraction acts as an averaged switch); NaN counts as open (0). States that end
+    /// below [`TINY`](crate::wheels::TINY) in magnitude are set to 0 (never subnormal at rest).
     #[inline]
     pub fn step(&mut self, u: [f64; 2]) {
         self.step_with(u, 0.0, 0.0);
@@ -150,11 +152,6 @@ impl Plant {
     #[inline]
     pub fn companion(&self) -> TrackedPose {
         self.poses.get(1)
-    }
-
-    /// Places the companion pose.
-    pub fn set_companion(&mut self, pose: Pose) {
-        self.poses.set(1, TrackedPose::new(pose));
     }
 
     /// Both drive trains over one tick; returns the robot's arc (Δs in m, Δφ in rad, eq. 2).
