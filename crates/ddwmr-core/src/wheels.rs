@@ -148,6 +148,72 @@ mod tests {
     use super::*;
 
     #[test]
+    fn paired_laws_are_the_scalar_laws_in_each_lane() {
+        use crate::control::{average, flatness, switched};
+        let lanes = |a: f64, b: f64| PerWheel::new(a, b);
+        for k in 0..200u32 {
+            let q = f64::from(k);
+            let (a, b) = ((0.37 * q).sin() * 20.0, (0.11 * q).cos() * 15.0);
+            let p = flatness::voltage_with_inv_phi(
+                lanes(a, b),
+                lanes(b, a),
+                lanes(q, -q),
+                lanes(0.1, 0.2),
+                lanes(50.0, 49.0),
+                lanes(0.03, 0.031),
+                lanes(8.0, 8.0),
+                lanes(100.0, 100.0),
+            );
+            assert_eq!(
+                p.0,
+                [
+                    flatness::voltage_with_inv_phi(a, b, q, 0.1, 50.0, 0.03, 8.0, 100.0),
+                    flatness::voltage_with_inv_phi(b, a, -q, 0.2, 49.0, 0.031, 8.0, 100.0),
+                ]
+            );
+            let i = switched::current_ref(
+                lanes(a, b),
+                lanes(b, a),
+                lanes(q, 1.0),
+                lanes(1e-3, -1e-3),
+                lanes(220e-6, 230e-6),
+                lanes(0.01, 0.02),
+                lanes(45.0, 45.0),
+                lanes(100.0, 100.0),
+            );
+            assert_eq!(
+                i.0,
+                [
+                    switched::current_ref(a, b, q, 1e-3, 220e-6, 0.01, 45.0, 100.0),
+                    switched::current_ref(b, a, 1.0, -1e-3, 230e-6, 0.02, 45.0, 100.0),
+                ]
+            );
+            let (cr, cl) = (
+                average::DutyCoef::new(10e-3, 220e-6, 100.0, 28.0),
+                average::DutyCoef::new(11e-3, 2e-4, 90.0, 27.0),
+            );
+            let betas = (3e2, 2e4, 1e6);
+            let u = average::duty(
+                lanes(a, b),
+                lanes(q, -q),
+                lanes(b, a),
+                lanes(1.0, 2.0),
+                lanes(3.0, 4.0),
+                lanes(1e-4, 2e-4),
+                &average::DutyCoef::paired(&cr, &cl),
+                (PerWheel::splat(betas.0), PerWheel::splat(betas.1), PerWheel::splat(betas.2)),
+            );
+            assert_eq!(
+                u.0,
+                [
+                    average::duty(a, q, b, 1.0, 3.0, 1e-4, &cr, betas),
+                    average::duty(b, -q, a, 2.0, 4.0, 2e-4, &cl, betas),
+                ]
+            );
+        }
+    }
+
+    #[test]
     fn lanes_are_independent_scalar_operations() {
         let a = PerWheel::new(1.5, -2.0);
         let b = PerWheel::new(0.25, 3.0);

@@ -131,3 +131,39 @@ impl PairedDiscretisation {
         dtheta
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Params;
+
+    #[test]
+    fn paired_step_is_the_two_single_steps_bit_for_bit() {
+        let p = Params::default();
+        let dt = 2e-5;
+        let d: [Discretisation; 2] = core::array::from_fn(|j| {
+            let (a, b) = continuous(
+                PlantModel::Coupled,
+                &p.buck[j],
+                &p.motor[j],
+                p.buck[j].r * (0.3 + 0.7 * j as f64),
+            );
+            Discretisation::compute(&a, &b, dt, squarings_needed(&a, &b, dt))
+        });
+        let mut paired = PairedDiscretisation::default();
+        paired.set(0, &d[0]);
+        paired.set(1, &d[1]);
+        let mut single = [Vector4::new(0.3, 12.0, 0.2, 5.0), Vector4::new(-0.1, 3.0, 0.05, 8.0)];
+        let mut x: [PerWheel; 4] = core::array::from_fn(|s| PerWheel::new(single[0][s], single[1][s]));
+        for k in 0..5000u32 {
+            let w = PerWheel::new(28.0 * f64::from(k % 3 == 0), 26.5 * f64::from(k % 5 < 2));
+            let dtheta = paired.step(&mut x, w);
+            for j in 0..2 {
+                assert_eq!(dtheta.0[j], d[j].step(&mut single[j], w.0[j]), "tick {k}, wheel {j}");
+                for s in 0..4 {
+                    assert_eq!(x[s].0[j], single[j][s], "tick {k}, wheel {j}, state {s}");
+                }
+            }
+        }
+    }
+}
