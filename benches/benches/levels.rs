@@ -52,10 +52,19 @@ fn plant(c: &mut Criterion) {
     let mut p = Plant::new(PlantModel::Coupled, Params::default(), 50_000.0, Pose::default()).expect("valid");
     p.reserve_load_scale(0.09);
     let mut low = false;
-    c.bench_function("plant/rediscretise_one_wheel", |b| {
+    // A scenario's load steps: both scales reserved, the change copies a precomputed table.
+    c.bench_function("plant/load_change_precomputed_one_wheel", |b| {
         b.iter(|| {
             low = !low;
             let r = if low { 0.09 } else { 1.0 };
+            p.set_scales(black_box([r, 1.0]), [1.0, 1.0])
+        })
+    });
+    // A load scale nobody reserved (e.g. set at run time): the 9×9 expm in the step.
+    c.bench_function("plant/rediscretise_one_wheel", |b| {
+        b.iter(|| {
+            low = !low;
+            let r = if low { 0.5 } else { 0.6 };
             p.set_scales(black_box([r, 1.0]), [1.0, 1.0])
         })
     });

@@ -28,6 +28,32 @@ pub struct PlantState {
     pub omega: [f64; 2],
 }
 
+/// Load scales per wheel whose discretisation [`Plant::reserve_load_scale`] precomputes.
+pub const PRECOMPUTED_SCALES: usize = 8;
+
+/// Discretisations precomputed at configuration time, per wheel, by load scale.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ScaleCache {
+    r_scale: [[f64; PRECOMPUTED_SCALES]; 2],
+    disc: [[Discretisation; PRECOMPUTED_SCALES]; 2],
+    len: [usize; 2],
+}
+
+impl ScaleCache {
+    /// Slot of wheel `j`'s entry for `r_scale`: every slot is compared (constant work).
+    #[inline]
+    fn find(&self, j: usize, r_scale: f64) -> Option<usize> {
+        let j = j & 1;
+        let mut found = None;
+        for k in 0..PRECOMPUTED_SCALES {
+            if k < self.len[j] && self.r_scale[j][k] == r_scale {
+                found = Some(k);
+            }
+        }
+        found
+    }
+}
+
 /// Both wheels and the pose; allocation-free, constant work per [`Plant::step`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Plant {
@@ -44,6 +70,7 @@ pub struct Plant {
     disc: [Discretisation; 2],
     /// `disc` interleaved for the step.
     paired: PairedDiscretisation,
+    cache: ScaleCache,
     r_scale: [f64; 2],
     e_scale: [f64; 2],
     /// Supply voltage actually applied, E_j·scale_j, V.
@@ -58,6 +85,12 @@ impl Plant {
     pub fn new(model: PlantModel, params: Params, rate_hz: f64, pose: Pose) -> Result<Self> {
         let params = Params::new(params.robot, params.motor, params.buck)?;
         let dt = 1.0 / positive("rate_hz", rate_hz)?;
+        let identity = Discretisation {
+            phi: Matrix4::identity(),
+            gamma: Vector4::zeros(),
+            psi_w: nalgebra::RowVector4::zeros(),
+            ups_w: 0.0,
+        };
         let mut p = Self {
             model,
             params,
@@ -65,13 +98,13 @@ impl Plant {
             squarings: 0,
             x: [PerWheel::default(); 4],
             poses: PosePair::new(pose, Pose::default()),
-            disc: [Discretisation {
-                phi: Matrix4::identity(),
-                gamma: Vector4::zeros(),
-                psi_w: nalgebra::RowVector4::zeros(),
-                ups_w: 0.0,
-            }; 2],
+            disc: [identity; 2],
             paired: PairedDiscretisation::default(),
+            cache: ScaleCache {
+                r_scale: [[0.0; PRECOMPUTED_SCALES]; 2],
+                disc: [[identity; PRECOMPUTED_SCALES]; 2],
+                len: [0; 2],
+            },
             r_scale: [1.0; 2],
             e_scale: [1.0; 2],
             e_now: [params.buck[0].e, params.buck[1].e],
@@ -85,12 +118,33 @@ impl Plant {
         Ok(p)
     }
 
-    /// Makes later rediscretisations for load scales down to `min_r_scale` cost the same fixed
-    /// work as the worst of them (call at configuration time with every scale a scenario uses).
+    /// Prepares for load scale `r_scale` (call at configuration time with every scale a
+    /// scenario uses): precomputes both wheels' discretisations at that scale (up to
+    /// [`PRECOMPUTED_SCALES`] scales per wheel), so that a change to it in the step only copies a
+    /// table; and makes the rediscretisation of any other scale cost the same fixed work as the
+    /// worst reserved one. The tables are what the change would compute: if this raises the
+    /// number of squarings, the tables already made are recomputed with it.
     pub fn reserve_load_scale(&mut self, r_scale: f64) {
+        if !(r_scale.is_finite() && r_scale > 0.0) {
+            return;
+        }
+        let before = self.squarings;
         for j in 0..2 {
             let (a, b) = self.matrices(j, r_scale);
             self.squarings = self.squarings.max(wheel::squarings_needed(&a, &b, self.dt));
+        }
+        for j in 0..2 {
+            if self.squarings != before {
+                for k in 0..self.cache.len[j].min(PRECOMPUTED_SCALES) {
+                    self.cache.disc[j][k] = self.compute(j, self.cache.r_scale[j][k]);
+                }
+            }
+            let k = self.cache.len[j];
+            if self.cache.find(j, r_scale).is_none() && k < PRECOMPUTED_SCALES {
+                self.cache.r_scale[j][k] = r_scale;
+                self.cache.disc[j][k] = self.compute(j, r_scale);
+                self.cache.len[j] = k + 1;
+            }
         }
     }
 
@@ -100,17 +154,27 @@ impl Plant {
         wheel::continuous(self.model, buck, &self.params.motor[j], buck.r * r_scale)
     }
 
-    fn rediscretise(&mut self, j: usize) {
-        let j = j & 1;
-        let (a, b) = self.matrices(j, self.r_scale[j]);
+    /// Wheel `j`'s discretisation at `r_scale` with the reserved squarings.
+    fn compute(&self, j: usize, r_scale: f64) -> Discretisation {
+        let (a, b) = self.matrices(j, r_scale);
         // Never fewer squarings than accuracy needs, even for a scale not reserved up front.
         let s = self.squarings.max(wheel::squarings_needed(&a, &b, self.dt));
-        self.disc[j] = Discretisation::compute(&a, &b, self.dt, s);
+        Discretisation::compute(&a, &b, self.dt, s)
+    }
+
+    fn rediscretise(&mut self, j: usize) {
+        let j = j & 1;
+        let r = self.r_scale[j];
+        self.disc[j] = match self.cache.find(j, r) {
+            Some(k) => self.cache.disc[j][k.min(PRECOMPUTED_SCALES - 1)],
+            None => self.compute(j, r),
+        };
         self.paired.set(j, &self.disc[j]);
     }
 
     /// Sets the load (R) and supply (E) of each converter as factors of the nominal values.
-    /// A changed R recomputes that wheel's discretisation (fixed work, no allocation); E only
+    /// A changed R switches that wheel to its precomputed discretisation if the scale was
+    /// reserved, else recomputes it (fixed work, no allocation); E only
     /// scales the input. Non-finite or non-positive R factors are ignored (R keeps its value);
     /// a non-finite or negative E factor is treated as 0 (supply lost).
     pub fn set_scales(&mut self, r_scale: [f64; 2], e_scale: [f64; 2]) {
@@ -206,5 +270,53 @@ impl Plant {
     /// The current discretisation of wheel `j` (0 = right, 1 = left).
     pub fn discretisation(&self, j: usize) -> &Discretisation {
         &self.disc[j & 1]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plant() -> Plant {
+        Plant::new(PlantModel::Coupled, Params::default(), 50_000.0, Pose::default()).unwrap()
+    }
+
+    #[test]
+    fn reserved_scales_switch_to_the_tables_a_change_would_compute() {
+        let mut p = plant();
+        let s0 = p.squarings;
+        p.reserve_load_scale(0.5);
+        p.reserve_load_scale(1e-4); // R = 10 mΩ: more squarings, the tables made before are recomputed
+        assert!(p.squarings > s0);
+        for j in 0..2 {
+            assert_eq!(p.cache.len[j], 3);
+            for k in 0..3 {
+                assert_eq!(p.cache.disc[j][k], p.compute(j, p.cache.r_scale[j][k]));
+            }
+        }
+        for r in [1e-4, 0.5, 1.0, 0.3] {
+            p.set_scales([r, 1.0 / r.max(0.5)], [1.0; 2]);
+            for j in 0..2 {
+                assert_eq!(p.disc[j], p.compute(j, p.r_scale[j]), "scale {r}, wheel {j}");
+            }
+        }
+        // Bad scales are neither reserved nor applied.
+        p.reserve_load_scale(f64::NAN);
+        p.reserve_load_scale(-1.0);
+        assert_eq!(p.cache.len, [3, 3]);
+    }
+
+    #[test]
+    fn scales_beyond_the_precomputed_ones_are_computed_in_the_step() {
+        let mut p = plant();
+        for k in 0..PRECOMPUTED_SCALES + 3 {
+            p.reserve_load_scale(0.1 + 0.05 * k as f64);
+        }
+        assert_eq!(p.cache.len, [PRECOMPUTED_SCALES; 2]);
+        let last = 0.1 + 0.05 * (PRECOMPUTED_SCALES + 2) as f64;
+        assert_eq!(p.cache.find(0, last), None);
+        p.set_scales([last, last], [1.0; 2]);
+        assert_eq!(p.disc[0], p.compute(0, last));
+        assert_eq!(p.disc[1], p.compute(1, last));
     }
 }
