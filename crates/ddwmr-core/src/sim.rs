@@ -144,8 +144,9 @@ impl Record {
 }
 
 /// A closed-loop simulation. Construction validates everything; [`step`](Self::step) allocates
-/// nothing, cannot panic and does constant work (a scenario change adds one fixed-cost
-/// rediscretisation on the tick it happens).
+/// nothing, cannot panic and does constant work (a load change switches to a discretisation
+/// precomputed at construction; beyond [`PRECOMPUTED_SCALES`](crate::plant::PRECOMPUTED_SCALES)
+/// distinct load factors per wheel it adds one fixed-cost rediscretisation on its tick).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Simulation {
     cfg: SimConfig,
