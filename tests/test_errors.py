@@ -7,11 +7,9 @@ import pickle
 from concurrent.futures import ProcessPoolExecutor
 from types import SimpleNamespace
 
+import ddwmr
+import ddwmr._ddwmr as compiled
 import pytest
-
-compiled = pytest.importorskip("ddwmr._ddwmr")
-
-import ddwmr  # noqa: E402
 
 
 def raised(fn, *args, **kwargs) -> ddwmr.ConfigError:

@@ -5,14 +5,12 @@ from __future__ import annotations
 import math
 from concurrent.futures import ProcessPoolExecutor
 
+import ddwmr
+import ddwmr._ddwmr as compiled
 import numpy as np
 import pytest
-
-compiled = pytest.importorskip("ddwmr._ddwmr")
-
-import ddwmr  # noqa: E402
-from ddwmr import experiment as ex  # noqa: E402
-from ddwmr import scenario_file as sf  # noqa: E402
+from ddwmr import experiment as ex
+from ddwmr import scenario_file as sf
 
 RATE = 10_000
 

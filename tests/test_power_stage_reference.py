@@ -22,13 +22,9 @@ import math
 import time
 from typing import Any
 
+import ddwmr
 import numpy as np
-import pytest
 from reference.power_stage import Stage, Wheel, simulate
-
-ddwmr = pytest.importorskip("ddwmr")
-if not hasattr(ddwmr, "PowerStage"):
-    pytest.skip("compiled package not built", allow_module_level=True)
 
 REL = 1e-9
 N_PLANTS = 5_000

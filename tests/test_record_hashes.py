@@ -11,11 +11,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import ddwmr
+import ddwmr._ddwmr as compiled
 import pytest
-
-compiled = pytest.importorskip("ddwmr._ddwmr")
-
-import ddwmr  # noqa: E402
 
 GOLDEN = Path(__file__).resolve().parent / "golden" / "record_hashes.json"
 RUNS = json.loads(GOLDEN.read_text())["runs"]

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
+import ddwmr
+import ddwmr._ddwmr  # the compiled module must be there
 import pytest
-
-pytest.importorskip("ddwmr._ddwmr")
-
-import ddwmr  # noqa: E402
-from ddwmr import scenario_file as sf  # noqa: E402
+from ddwmr import scenario_file as sf
 
 DOC = {"trajectory": {"preset": "paper"}, "rate_hz": 10000, "seconds": 2.5}
 

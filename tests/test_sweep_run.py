@@ -17,16 +17,14 @@ import sys
 import time
 from pathlib import Path
 
+import ddwmr._ddwmr as compiled
+import distributed  # noqa: F401
+import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
-
-compiled = pytest.importorskip("ddwmr._ddwmr")
-pa = pytest.importorskip("pyarrow")
-pytest.importorskip("distributed")
-pq = pytest.importorskip("pyarrow.parquet")
-
-from ddwmr import sweep  # noqa: E402
-from ddwmr.sweep.store import EXECUTION_COLUMNS  # noqa: E402
-from distributed import Client, LocalCluster  # noqa: E402
+from ddwmr import sweep
+from ddwmr.sweep.store import EXECUTION_COLUMNS
+from distributed import Client, LocalCluster
 
 TIMEOUT = 120  # s, for every subprocess and wait below
 
@@ -137,7 +135,7 @@ def test_cli_default_local_cluster(reference: tuple[Path, pa.Table], tmp_path: P
 
 def _start(args: list[str], log: Path) -> subprocess.Popen[bytes]:
     return subprocess.Popen([sys.executable, "-m", "dask", *args], env=env(), stdout=subprocess.DEVNULL,
-                            stderr=open(log, "wb"), start_new_session=True)  # noqa: SIM115
+                            stderr=open(log, "wb"), start_new_session=True)
 
 
 def _stop(procs: list[subprocess.Popen[bytes]]) -> None:
@@ -275,3 +273,36 @@ values = [1.2, 2.0]
     assert bad["pos_err_max"] is None
     report = (out / "report.md").read_text()
     assert "## Failed cases" in report and "negative viscous friction" in report
+
+
+def test_faulted_run_is_a_row_with_the_time_of_its_latch(tmp_path: Path) -> None:
+    # A second segment at 1e300 m/s: the controller's commands overflow at its first tick
+    # (t = 1.0 s) and the safe state latches one tick later (tick 10002 at 10 kHz, as for
+    # `ddwmr run`). The ramp to it differs per case so that both cases are real runs.
+    path = tmp_path / "fault.toml"
+    path.write_text("""
+controllers = ["average"]
+metrics_from = 0.1
+[base]
+scenario = { name = "runaway", seconds = 1.2, rate_hz = 10000, trajectory = { segments = [
+    [0.0, 1.0, 0.0, 0.0, 0.0, 0.0], [1.0, 2.0, 0.0, 1e300, 0.0, 0.0]] } }
+[[axes]]
+path = "gains.average.K1"
+values = [10.0, 15.0]
+""")
+    out = tmp_path / "out"
+    done = cli(str(path), "--out", str(out), "--serial")
+    assert done.returncode == 0, done.stderr  # a fault is data: the study goes on
+    assert "0 failed, 2 latched a fault" in done.stderr
+    for row in sweep.read_runs(out).to_pylist():
+        assert row["status"] == "fault" and row["fault_count"] >= 1
+        assert (row["fault_tick"], row["fault_t"]) == (10_002, 1.0002)
+        assert "latched at t = 1.0002 s (tick 10002)" in row["error"]
+    report = (out / "report.md").read_text()
+    assert "latched at t = 1.0002 s" in report
+
+
+def test_healthy_runs_have_no_latch(reference: tuple[Path, pa.Table]) -> None:
+    _, table = reference
+    assert set(table.column("fault_tick").to_pylist()) == {None}
+    assert set(table.column("fault_t").to_pylist()) == {None}

@@ -6,13 +6,11 @@ import math
 import statistics
 from pathlib import Path
 
+import ddwmr._ddwmr  # noqa: F401  # the compiled module must be there
+import pyarrow  # noqa: F401  # the sweep extra must be installed
 import pytest
-
-pytest.importorskip("ddwmr._ddwmr")
-pytest.importorskip("pyarrow")
-
-from ddwmr import scenario_file as sf  # noqa: E402
-from ddwmr.sweep import study as st  # noqa: E402
+from ddwmr import scenario_file as sf
+from ddwmr.sweep import study as st
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = {"builtin": "nominal", "scenario": {"seconds": 0.3, "rate_hz": 10000}}

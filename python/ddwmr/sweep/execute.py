@@ -65,7 +65,7 @@ def run_one(run: Run) -> Row:
     Never raises for a bad case: the error is in the row."""
     started = time.perf_counter()
     row: Row = {"run_id": run.id, "case_id": run.case_id, "controller": run.controller, "seed": run.seed,
-                "status": "ok", "fault_count": None, "worker": _worker_name()}
+                "status": "ok", "fault_count": None, "fault_tick": None, "fault_t": None, "worker": _worker_name()}
     row.update({f"param:{k}": v for k, v in run.values.items()})
     try:
         spec = sf.parse({**run.doc, "controller": run.controller}, run.source)
@@ -77,8 +77,9 @@ def run_one(run: Run) -> Row:
     else:
         row.update({f"metric:{k}": v for k, v in outcome.metrics.items()})
         row["fault_count"] = outcome.fault_count
-        if outcome.fault_count:
-            row.update(status="fault", error=f"the controller latched its safe state {outcome.fault_count} time(s)")
+        if outcome.fault is not None:
+            row.update(status="fault", fault_tick=outcome.fault.tick, fault_t=outcome.fault.t,
+                       error=f"the safe state latched at t = {outcome.fault.t:.6g} s (tick {outcome.fault.tick})")
     row["wall_s"] = time.perf_counter() - started
     return row
 

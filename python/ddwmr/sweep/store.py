@@ -47,6 +47,8 @@ FIXED = (
     ("case_seed", pa.uint64()),
     ("status", pa.string()),  # ok | fault | error | lost
     ("fault_count", pa.int64()),
+    ("fault_tick", pa.int64()),  # the tick of the first latch of the safe state (null: none)
+    ("fault_t", pa.float64()),  # its time [s]
     ("error", pa.string()),
     ("error_key", pa.string()),
     ("error_param", pa.string()),
