@@ -94,18 +94,28 @@ def run_study(study: Study, out: Path, *, scheduler: str | None = None, workers:
     return summary
 
 
+#: Messages each Dask comm of a study keeps for debugging (Dask's default: 1,000).
+COMM_LOG_LENGTH = 8
+
+
 def _on_cluster(runs: Any, sink: Callable[[list[dict[str, Any]]], None], scheduler: str | None,
                 workers: int | None, summary: Summary, todo: int) -> None:
+    import dask
     from distributed import Client
 
-    if scheduler is not None:
-        with Client(scheduler, timeout="30s") as client:
-            summary.workers = len(client.scheduler_info().get("workers", {}))
+    # Every batched comm keeps its last `low-level-log-length` (1,000) messages for debugging,
+    # task payloads included: the client's to the scheduler and, with a LocalCluster, the
+    # in-process scheduler's to each worker. A study sends one task of up to 256 runs per
+    # message, so the default held every run of a 100,000-run study (1.8 KiB per run).
+    with dask.config.set({"distributed.admin.low-level-log-length": COMM_LOG_LENGTH}):
+        if scheduler is not None:
+            with Client(scheduler, timeout="30s") as client:
+                summary.workers = len(client.scheduler_info().get("workers", {}))
+                run_dask(runs, sink, client, todo)
+            return
+        with local_cluster(workers) as cluster, Client(cluster) as client:
+            summary.workers = len(cluster.workers)
             run_dask(runs, sink, client, todo)
-        return
-    with local_cluster(workers) as cluster, Client(cluster) as client:
-        summary.workers = len(cluster.workers)
-        run_dask(runs, sink, client, todo)
 
 
 def write_cases(study: Study, out: Path) -> Path:
