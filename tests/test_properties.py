@@ -267,9 +267,12 @@ def test_valid_params_stay_finite_and_never_fault(controller, params):
 # and for |e2(2 s)| > 1e-2 the average's e2(10 s)/(e2(2 s)·exp(−8λ)) was 0.992–1.01 (checked to
 # ±10 %; the switched one's e2(10 s) is then at its ripple floor, so only its upper bound is). Each floor
 # below is 2× its measured worst. For the fast part over the first 3 s, beyond the response to
-# the start from rest: the floor is the worst excess of 60 starts within 1e-4 of zero error,
-# 5.7e-3 / 5.1e-3 (the start from rest is itself chaotic at that level: saturated levels, the
-# sigma-delta), for the average only until 0.75 s and 4.8e-4 after; the transient constant M is
+# the start from rest: the floor is the worst excess of 300 starts within 1e-4 of zero error
+# (uniform, seed 7), 1.12e-2 / 5.95e-3 (the start from rest is itself chaotic at that level:
+# saturated levels, the sigma-delta; the average's excess has a heavy tail, median 1.0e-3, p99
+# 6.9e-3, and hypothesis found 1.14e-2 at (0, 0, −4.55e-5), now an example; a first estimate
+# from 60 starts, 5.7e-3, was too low), for the average only until 0.75 s and 4.9e-4 after; the
+# transient constant M is
 # the worst (excess − floor)/(‖e(0)‖₁·exp(−μt)) over those and 69 starts across the domain,
 # 3.45 / 2.92 (the saturated start, ϑ clamped at E, and the coupling through ω set it). Floors
 # and M below are 2× those.
@@ -284,8 +287,8 @@ FLOORS = {  # (e2 above its exponential, position above the lateral prediction),
     "switched": (6.5e-3, 2.1e-3),
 }
 FAST_M = {"average": 6.9, "switched": 5.8}
-# (until t, floor) pieces: the start from rest is chaotic at the 5e-3 level for 0.5 s (average).
-FAST_FLOOR = {"average": ((0.75, 1.1e-2), (math.inf, 1.0e-3)), "switched": ((math.inf, 1.0e-2),)}
+# (until t, floor) pieces: the start from rest is chaotic at the 1e-2 level for 0.5 s (average).
+FAST_FLOOR = {"average": ((0.75, 2.3e-2), (math.inf, 1.0e-3)), "switched": ((math.inf, 1.2e-2),)}
 
 
 def fast_floor(controller: str, t: np.ndarray) -> np.ndarray:
@@ -417,6 +420,7 @@ FORCED = {c: fast_part(c, (0.0, 0.0, 0.0))[1] for c in PAPER_UPPER}  # the start
 @given(controller=CONTROLLERS, pose=pose_errors)
 @example(controller="average", pose=(0.05, 0.0, 0.0)).via("pure along-track error")
 @example(controller="average", pose=(0.05, 0.05, 0.3)).via("corner")
+@example(controller="average", pose=(0.0, 0.0, -4.55e-5)).via("the worst chaotic start found")
 @example(controller="switched", pose=(-0.05, 0.0, 0.0)).via("pure along-track error")
 @example(controller="switched", pose=(0.0, -0.05, -0.3)).via("corner")
 def test_fast_errors_decay_at_the_linearised_rate(controller, pose):
