@@ -7,6 +7,10 @@
 #   (b) instructions per tick: controller, plant, closed loop; and new();
 #   (c) flash and RAM (arm-none-eabi-size);
 #   (d) the stack high-water mark (painted stack);
+# and the same for the single-precision controller (f32 controller and reference robot, f64
+# plant) on the M4F and M33: its record hashes against the golden file's runs_f32 (load-steps,
+# 3.5 s, past the load step), its instructions per tick, and a disassembly of its step that must
+# reach no software double-precision routine (__aeabi_d*, scripts/soft_double_calls.py);
 # plus: the panic-free link proof (and its negative control), that a configuration error and a
 # panic end QEMU with a non-zero exit code, and that the C API's archive builds for the M4F.
 #
@@ -16,6 +20,7 @@
 #                              for each of the three builds)
 #   DDWMR_FW_TICKS=N           ticks per run on the M4F and M33 (default 100000 = 2 s)
 #   DDWMR_FW_TICKS_M7=N        ticks per run on the M7 (default 175000 = 3.5 s)
+#   DDWMR_FW_TICKS_F32=N       ticks of the f32 runs on the M4F and M33 (default 175000)
 # Every N must have golden entries. QEMU spends ~20 µs of host time per timer interrupt, so the
 # windows are what keeps this under 5 minutes on a 2-core machine.
 set -euo pipefail
@@ -25,6 +30,8 @@ elapsed() { echo "$(( $(date +%s) - start )) s"; }
 
 fw_ticks=${DDWMR_FW_TICKS:-100000}
 m7_ticks=${DDWMR_FW_TICKS_M7:-175000}
+f32_ticks=${DDWMR_FW_TICKS_F32:-175000}
+f32_scenario=load-steps
 out=firmware/target/report
 timeout_s=600
 
@@ -95,13 +102,35 @@ qemu() { # name machine cpu elf [semihosting args...]
   echo $((SECONDS - t0)) >"target/report/$name.secs"
 }
 
-# The three cores at once (QEMU runs one core per process); the link proof meanwhile.
+# The three cores at once (QEMU runs one core per process), the M4F and M33 in both precisions;
+# the link proof meanwhile.
 qemu m4f mps2-an386 cortex-m4 "$elf_m4f" "ticks=$fw_ticks" &
 q1=$!
 qemu m33 mps2-an505 cortex-m33 "$elf_m33" "ticks=$fw_ticks" &
 q2=$!
 qemu m7 mps2-an500 cortex-m7 "$elf_m7" "ticks=$m7_ticks" &
 q3=$!
+qemu m4f-f32 mps2-an386 cortex-m4 "$elf_m4f" f32 "scenario=$f32_scenario" "ticks=$f32_ticks" &
+q4=$!
+qemu m33-f32 mps2-an505 cortex-m33 "$elf_m33" f32 "scenario=$f32_scenario" "ticks=$f32_ticks" &
+q5=$!
+
+# ---- the single-precision step computes no double --------------------------------------------
+# Every call the controller's step can reach, followed in the disassembly: no __aeabi_d* (or
+# conversion into double) may remain. The f64 step and the f32 board task are shown for contrast
+# (the board task's only double work is the seam's rounding of the f64 measurement and widening
+# of the command).
+roots=(ddwmr_controller_step_f32 ddwmr_controller_step_f64 ddwmr_board_task_step_f32 ddwmr_board_task_step_f64)
+for core in m4f m33; do
+  elf_var=elf_$core
+  if ! python3 ../scripts/soft_double_calls.py "${!elf_var}" "${roots[@]}" \
+    --require-zero ddwmr_controller_step_f32 >"target/report/$core.soft-double" 2>&1; then
+    cat "target/report/$core.soft-double"
+    echo "FAIL: $core: the f32 controller's step calls software double precision"
+    exit 1
+  fi
+  sed "s/^/firmware: $core: /" "target/report/$core.soft-double"
+done
 
 # ---- panic-free link proof -----------------------------------------------------------------
 if ! cargo build -q --release --target thumbv7em-none-eabihf --bin panic_free "${build_std[@]}" \
@@ -132,26 +161,35 @@ echo "firmware: the C API archive builds for thumbv7em-none-eabihf [$(elapsed)]"
 qemu m4f-config-error mps2-an386 cortex-m4 "$elf_m4f" config-error
 qemu m4f-panic mps2-an386 cortex-m4 "$elf_m4f" panic
 
-wait $q1 $q2 $q3
+wait $q1 $q2 $q3 $q4 $q5
 echo "firmware: QEMU runs finished [$(elapsed)]"
 for core in m4f m7 m33; do
   elf_var=elf_$core
   arm-none-eabi-size "${!elf_var}" | tail -1 >"target/report/$core.size"
 done
+# One ELF per core holds both precisions.
+cp target/report/m4f.size target/report/m4f-f32.size
+cp target/report/m33.size target/report/m33-f32.size
 cd ..
 
-python3 - "$out" "$fw_ticks" "$m7_ticks" <<'PY'
+python3 - "$out" "$fw_ticks" "$m7_ticks" "$f32_ticks" "$f32_scenario" <<'PY'
 """Checks the QEMU logs against the golden hashes and prints the figures."""
 import json
 import re
 import sys
 from pathlib import Path
 
-out, fw_ticks, m7_ticks = Path(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
-golden = {(r["scenario"], r["controller"], r["ticks"]): r["hash"]
-          for r in json.loads(Path("tests/golden/record_hashes.json").read_text())["runs"]}
-cores = {"m4f": ("Cortex-M4F", "mps2-an386", fw_ticks), "m7": ("Cortex-M7", "mps2-an500", m7_ticks),
-         "m33": ("Cortex-M33", "mps2-an505", fw_ticks)}
+out, fw_ticks, m7_ticks, f32_ticks = Path(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
+f32_scenario_name = sys.argv[5]
+doc = json.loads(Path("tests/golden/record_hashes.json").read_text())
+golden = {(r["scenario"], r["controller"], r["ticks"]): r["hash"] for r in doc["runs"]}
+golden_f32 = {(r["scenario"], r["controller"], r["ticks"]): r["hash"] for r in doc["runs_f32"]}
+# log name -> (label, machine, ticks, golden table, runs expected)
+cores = {"m4f": ("Cortex-M4F", "mps2-an386", fw_ticks, golden, 6),
+         "m7": ("Cortex-M7", "mps2-an500", m7_ticks, golden, 6),
+         "m33": ("Cortex-M33", "mps2-an505", fw_ticks, golden, 6),
+         "m4f-f32": ("Cortex-M4F", "mps2-an386", f32_ticks, golden_f32, 2),
+         "m33-f32": ("Cortex-M33", "mps2-an505", f32_ticks, golden_f32, 2)}
 errors = []
 
 
@@ -168,7 +206,7 @@ for name, want in (("m4f-config-error", "configuration error: rate_hz = 0"), ("m
         print(f"firmware: {name}: exit {rc}, '{log.strip().splitlines()[-1]}'")
 
 rows = {}
-for core, (label, machine, ticks) in cores.items():
+for core, (label, machine, ticks, table, expected) in cores.items():
     rc = int((out / f"{core}.rc").read_text())
     log = (out / f"{core}.log").read_text()
     lines = log.splitlines()
@@ -182,25 +220,32 @@ for core, (label, machine, ticks) in cores.items():
         if l.startswith("hash "):
             _, sc, ctrl, rate, n, h = l.split()
             key = (sc, ctrl, int(n))
-            if float(rate) != 50_000 or key not in golden:
+            if float(rate) != 50_000 or key not in table:
                 errors.append(f"{core}: no golden hash for {l}")
-            elif golden[key] != h:
-                errors.append(f"{core}: {sc}/{ctrl} over {n} ticks: {h} != golden {golden[key]}")
+            elif table[key] != h:
+                errors.append(f"{core}: {sc}/{ctrl} over {n} ticks: {h} != golden {table[key]}")
             else:
                 seen += 1
-            print(f"firmware: {core:<3} {sc:<13} {ctrl:<9} {n:>7} {h} "
-                  f"{'ok' if golden.get(key) == h else 'MISMATCH'}")
-    if seen != 6:
-        errors.append(f"{core}: {seen} of 6 runs matched the golden hashes")
+            print(f"firmware: {core:<7} {sc:<13} {ctrl:<9} {n:>7} {h} "
+                  f"{'ok' if table.get(key) == h else 'MISMATCH'}")
+    if seen != expected:
+        errors.append(f"{core}: {seen} of {expected} runs matched the golden hashes")
     runs = {(l.split()[1], l.split()[2]): fields(l) for l in lines if l.startswith("run ")}
     lev = {l.split()[1]: fields(l) for l in lines if l.startswith("levels ")}
+    board = {l.split()[1]: fields(l) for l in lines if l.startswith("board ")}
     head = fields(next(l for l in lines if l.startswith("ddwmr-firmware ")))
     stack = fields(next(l for l in lines if l.startswith("stack ")))
     sizes = fields(next(l for l in lines if l.startswith("sizes ")))
     text, data, bss = (int(x) for x in (out / f"{core}.size").read_text().split()[:3])
     worst = {c: max(int(f["loop_max"]) for (_, cc), f in runs.items() if cc == c) for c in ("switched", "average")}
-    nom_s, nom_a = runs[("nominal", "switched")], runs[("nominal", "average")]
+    scen = "nominal" if ("nominal", "switched") in runs else next(iter(runs))[0]
+    nom_s, nom_a = runs[(scen, "switched")], runs[(scen, "average")]
+    load = runs.get(("load-steps", "switched"), nom_s)
     rows[core] = dict(label=label, machine=machine, ticks=ticks, ipc=head["insns_per_count"],
+                      board_s=board["switched"]["task_mean"], board_a=board["average"]["task_mean"],
+                      board_s_max=board["switched"]["task_max"], board_a_max=board["average"]["task_max"],
+                      new_board=board["switched"]["new_task"], board_size=sizes["board_task"],
+                      ctrl_size=sizes["controller"],
                       ctrl_s=lev["switched"]["controller_mean"], ctrl_a=lev["average"]["controller_mean"],
                       ctrl_s_max=lev["switched"]["controller_max"], ctrl_a_max=lev["average"]["controller_max"],
                       plant=lev["switched"]["plant_mean"], plant_max=lev["switched"]["plant_max"],
@@ -208,13 +253,15 @@ for core, (label, machine, ticks) in cores.items():
                       loop_a_max=worst["average"], record=nom_s["record_hash_mean"],
                       new_ctrl=lev["switched"]["new_controller"], new_plant=lev["switched"]["new_plant"],
                       new_task=nom_s["new_control_task"], new_io=nom_s["new_plant_io"],
-                      new_io_load=runs[("load-steps", "switched")]["new_plant_io"], text=text, data=data, bss=bss,
+                      new_io_load=load["new_plant_io"], text=text, data=data, bss=bss,
                       stack=stack["high_water"], isr=stack["isr"], task=sizes["task"])
+
+def line(label, key):
+    print(f"| {label} | " + " | ".join(f"{round(float(rows[c][key])):,}" for c in cols) + " |")
+
 
 if rows:
     cols = [c for c in ("m4f", "m7", "m33") if c in rows]
-    def line(label, key):
-        print(f"| {label} | " + " | ".join(f"{round(float(rows[c][key])):,}" for c in cols) + " |")
     print()
     print("| per tick / size | " + " | ".join(f"{rows[c]['label']} ({rows[c]['machine']})" for c in cols) + " |")
     print("|---|" + "---:|" * len(cols))
@@ -224,6 +271,10 @@ if rows:
     line("controller, average (worst tick)", "ctrl_a_max")
     line("plant (mean)", "plant")
     line("plant (worst tick)", "plant_max")
+    line("board task: controller + reference + watchdog, switched (mean)", "board_s")
+    line("board task, switched (worst tick)", "board_s_max")
+    line("board task, average (mean)", "board_a")
+    line("board task, average (worst tick)", "board_a_max")
     line("closed loop through the seam, switched (mean)", "loop_s")
     line("closed loop, switched (worst tick)", "loop_s_max")
     line("closed loop, average (mean)", "loop_a")
@@ -244,6 +295,32 @@ if rows:
     print("(instructions counted with SysTick under qemu -icount shift=0: "
           + ", ".join(f"{rows[c]['label']} {rows[c]['ipc']} per count" for c in cols)
           + "; worst ticks and new() to within one count)")
+
+    cols = [c for c in ("m4f-f32", "m33-f32") if c in rows]
+    if cols:
+        print()
+        print("Single precision (f32 controller and reference robot; the simulated plant stays f64):")
+        print()
+        print("| per tick / size | " + " | ".join(f"{rows[c]['label']} ({rows[c]['machine']})" for c in cols) + " |")
+        print("|---|" + "---:|" * len(cols))
+        line("controller, switched (mean instructions)", "ctrl_s")
+        line("controller, switched (worst tick)", "ctrl_s_max")
+        line("controller, average (mean)", "ctrl_a")
+        line("controller, average (worst tick)", "ctrl_a_max")
+        line("board task: controller + reference + watchdog, switched (mean)", "board_s")
+        line("board task, switched (worst tick)", "board_s_max")
+        line("board task, average (mean)", "board_a")
+        line("board task, average (worst tick)", "board_a_max")
+        line(f"closed loop through the seam (f64 plant), switched (mean, {f32_scenario_name})", "loop_s")
+        line("closed loop, switched (worst tick)", "loop_s_max")
+        line("closed loop, average (mean)", "loop_a")
+        line("closed loop, average (worst tick)", "loop_a_max")
+        line("record + hash (mean, not part of the loop)", "record")
+        line("Controller::<f32>::with_precision", "new_ctrl")
+        line("ControlTask::<_, f32>::with_precision (board task)", "new_board")
+        line("size_of Controller<f32> (bytes)", "ctrl_size")
+        line("size_of ControlTask<board I/O, f32> (bytes)", "board_size")
+        line("stack used by the SysTick handler (bytes)", "isr")
 
 if errors:
     print("\n".join(f"FAIL: {e}" for e in errors))

@@ -15,11 +15,21 @@
 //! one instruction per virtual nanosecond, so the SysTick counter (fed by the board's 25 MHz or
 //! 20 MHz clock) moves once per 40 or 50 instructions; [`meter`] measures that ratio at start-up.
 //!
+//! - `board …`: the whole task as a board runs it (watchdog, the seam's conversions,
+//!   controller, reference robot), its plant stepped outside the measurement.
+//!
 //! Semihosting command-line words select a mode: `ticks=N` (ticks per run, default 100 000 =
 //! 2 s; 175 000 = 3.5 s reaches past the first load/supply step at 3 s), `period=N` (timer
-//! period in instructions, default 80 000), `config-error` (build a task with rate_hz = 0: must
-//! print the error and exit non-zero), `panic` (must exit non-zero). A panic, a
-//! configuration error, a hard fault or a timer overrun ends QEMU with exit code 1.
+//! period in instructions, default 80 000), `f32` (the single-precision controller and
+//! reference robot instead of the double-precision ones; the plant is `f64` either way),
+//! `scenario=NAME` (only that built-in scenario's runs; default all three),
+//! `config-error` (build a task with rate_hz = 0: must print the error and exit non-zero),
+//! `panic` (must exit non-zero). A panic, a configuration error, a hard fault or a timer overrun
+//! ends QEMU with exit code 1.
+//!
+//! The controller's step and the board task's step are the functions
+//! `ddwmr_controller_step_{f64,f32}` and `ddwmr_board_task_step_{f64,f32}` (never inlined, not
+//! mangled), so that `scripts/firmware.sh` can disassemble exactly the code it times.
 
 #![no_std]
 #![no_main]
@@ -35,10 +45,13 @@ use core::sync::atomic::{AtomicBool, Ordering};
 use cortex_m::interrupt::{free, Mutex};
 use cortex_m::peripheral::{SCB, SYST};
 use cortex_m_rt::{entry, exception, ExceptionFrame};
-use ddwmr_core::trajectory::ReferenceRobot;
+use ddwmr_core::pose::{Pose, Trig};
+use ddwmr_core::reference::{Precision, TaskReference};
+use ddwmr_core::runtime::task::Outcome;
+use ddwmr_core::trajectory::RefSample;
 use ddwmr_core::{
-    ConfigError, ControlTask, Controller, ControllerKind, Measurement, Plant, PlantIo, RecordHash, Scenario,
-    SimConfig, Watchdog,
+    Actuators, Command, ConfigError, ControlTask, Controller, ControllerKind, Measurement, Plant, PlantIo,
+    RecordHash, Scenario, Sensors, SimConfig, Watchdog,
 };
 
 use meter::{Calibration, Meter, Stats};
@@ -61,7 +74,47 @@ const LEVEL_TICKS: u64 = 25_000;
 /// Ticks per closed-loop run unless `ticks=N` says otherwise (2 s at 50 kHz).
 const DEFAULT_TICKS: u64 = 100_000;
 
-type Task = ControlTask<PlantIo>;
+/// The closed loop of either precision (the handler steps whichever it is given).
+// Both variants are ~53 KB (they differ by the controller's 416 bytes) and there is no heap.
+#[allow(clippy::large_enum_variant)]
+enum Task {
+    Double(ControlTask<PlantIo>),
+    Single(ControlTask<PlantIo, f32>),
+}
+
+impl Task {
+    #[inline(always)]
+    fn tick(&self) -> u64 {
+        match self {
+            Task::Double(t) => t.tick(),
+            Task::Single(t) => t.tick(),
+        }
+    }
+
+    fn safe(&self) -> bool {
+        match self {
+            Task::Double(t) => t.safe_cause().is_some(),
+            Task::Single(t) => t.safe_cause().is_some(),
+        }
+    }
+}
+
+/// The task of precision `R` in a [`Task`].
+trait Wrap: Precision {
+    fn wrap(t: ControlTask<PlantIo, Self>) -> Task;
+}
+
+impl Wrap for f64 {
+    fn wrap(t: ControlTask<PlantIo, f64>) -> Task {
+        Task::Double(t)
+    }
+}
+
+impl Wrap for f32 {
+    fn wrap(t: ControlTask<PlantIo, f32>) -> Task {
+        Task::Single(t)
+    }
+}
 
 /// A closed-loop run handed to the SysTick handler.
 struct Run {
@@ -91,11 +144,23 @@ fn SysTick() {
             return;
         }
         let now_ns = run.task.tick() * PERIOD_NS;
-        let a = run.meter.now();
-        run.task.step(now_ns);
-        let b = run.meter.now();
-        run.hash.push(&run.task.record());
-        let c = run.meter.now();
+        // Each arm times the step alone (the match is outside the readings).
+        let (a, b, c) = match &mut run.task {
+            Task::Double(t) => {
+                let a = run.meter.now();
+                t.step(now_ns);
+                let b = run.meter.now();
+                run.hash.push(&t.record());
+                (a, b, run.meter.now())
+            }
+            Task::Single(t) => {
+                let a = run.meter.now();
+                t.step(now_ns);
+                let b = run.meter.now();
+                run.hash.push(&t.record());
+                (a, b, run.meter.now())
+            }
+        };
         run.step.add(run.meter.insns(a, b));
         run.record.add(run.meter.insns(b, c));
         if SCB::is_pendst_pending() {
@@ -136,37 +201,72 @@ fn main() -> ! {
     }
     let ticks = cmd.value("ticks").unwrap_or(DEFAULT_TICKS);
     let period = cmd.value("period").map_or(PERIOD_INSNS, |p| p.clamp(1_000, 100_000_000) as u32);
+    let single = cmd.has("f32");
     println(format_args!(
-        "ddwmr-firmware insns_per_count={} meter_overhead={} rate_hz={} period_insns={} ticks={}",
-        cal.insns_per_count, cal.overhead, RATE_HZ, period, ticks
+        "ddwmr-firmware insns_per_count={} meter_overhead={} rate_hz={} period_insns={} ticks={} precision={}",
+        cal.insns_per_count,
+        cal.overhead,
+        RATE_HZ,
+        period,
+        ticks,
+        if single { "f32" } else { "f64" }
     ));
     println(format_args!(
-        "sizes task={} controller={} plant={} plant_io={}",
-        core::mem::size_of::<Task>(),
-        core::mem::size_of::<Controller>(),
+        "sizes task={} controller={} plant={} plant_io={} board_task={}",
+        if single {
+            core::mem::size_of::<ControlTask<PlantIo, f32>>()
+        } else {
+            core::mem::size_of::<ControlTask<PlantIo>>()
+        },
+        if single { core::mem::size_of::<Controller<f32>>() } else { core::mem::size_of::<Controller>() },
         core::mem::size_of::<Plant>(),
         core::mem::size_of::<PlantIo>(),
+        if single {
+            core::mem::size_of::<ControlTask<Slot, f32>>()
+        } else {
+            core::mem::size_of::<ControlTask<Slot>>()
+        },
     ));
 
+    let only = cmd.text("scenario");
+    if let Some(name) = only {
+        if Scenario::builtin(name).is_none() {
+            fail(format_args!("no scenario {name}"));
+        }
+    }
     let mut isr_stack = 0;
-    for name in ddwmr_core::scenario::BUILTIN {
+    for name in ddwmr_core::scenario::BUILTIN.into_iter().filter(|n| only.is_none_or(|o| o == *n)) {
         let scenario = Scenario::builtin(name).unwrap_or_else(|| fail(format_args!("no scenario {name}")));
         for kind in [ControllerKind::Switched, ControllerKind::Average] {
-            closed_loop(&mut cp.SYST, &cal, period, &mut mem, (name, &scenario, kind), ticks, &mut isr_stack);
+            let run = (name, &scenario, kind);
+            if single {
+                closed_loop::<f32>(&mut cp.SYST, &cal, period, &mut mem, run, ticks, &mut isr_stack);
+            } else {
+                closed_loop::<f64>(&mut cp.SYST, &cal, period, &mut mem, run, ticks, &mut isr_stack);
+            }
         }
     }
     let free_running = Meter::free_running(&mut cp.SYST, &cal);
     for kind in [ControllerKind::Switched, ControllerKind::Average] {
-        let (ctrl, plant, new_ctrl, new_plant) = levels(&free_running, kind);
+        let l = if single { levels::<f32>(&free_running, kind) } else { levels::<f64>(&free_running, kind) };
         let o = cal.overhead;
         println(format_args!(
             "levels {} controller_mean={:.1} controller_max={} plant_mean={:.1} plant_max={} \
-             new_controller={new_ctrl} new_plant={new_plant} ticks={LEVEL_TICKS}",
+             new_controller={} new_plant={} ticks={LEVEL_TICKS}",
             controller_name(kind),
-            ctrl.mean(o),
-            ctrl.max,
-            plant.mean(o),
-            plant.max,
+            l.ctrl.mean(o),
+            l.ctrl.max,
+            l.plant.mean(o),
+            l.plant.max,
+            l.new_ctrl,
+            l.new_plant,
+        ));
+        println(format_args!(
+            "board {} task_mean={:.1} task_max={} new_task={} ticks={LEVEL_TICKS}",
+            controller_name(kind),
+            l.board.mean(o),
+            l.board.max,
+            l.new_board,
         ));
     }
     println(format_args!(
@@ -191,7 +291,7 @@ fn watchdog() -> Watchdog {
 }
 
 /// The closed loop of `cfg` on `scenario`, through the I/O seam.
-fn build(cfg: &SimConfig, scenario: &Scenario) -> Result<Task, ConfigError> {
+fn build(cfg: &SimConfig, scenario: &Scenario) -> Result<ControlTask<PlantIo>, ConfigError> {
     let io = PlantIo::new(cfg, scenario)?;
     ControlTask::new(&cfg.controller, &scenario.trajectory, watchdog(), io)
 }
@@ -204,7 +304,7 @@ fn config_error(e: ConfigError) -> ! {
 /// runs it and prints its hash and figures. Not inlined, so that its frame (the run is built on
 /// the stack before it moves to static memory) is not added to `main`'s.
 #[inline(never)]
-fn closed_loop(
+fn closed_loop<R: Wrap>(
     syst: &mut SYST,
     cal: &Calibration,
     period: u32,
@@ -218,11 +318,12 @@ fn closed_loop(
     let a = free_running.now();
     let io = PlantIo::new(&cfg, scenario).unwrap_or_else(|e| config_error(e));
     let b = free_running.now();
-    let task = ControlTask::new(&cfg.controller, &scenario.trajectory, watchdog(), io)
-        .unwrap_or_else(|e| config_error(e));
+    let task =
+        ControlTask::<PlantIo, R>::with_precision(&cfg.controller, &scenario.trajectory, watchdog(), io)
+            .unwrap_or_else(|e| config_error(e));
     let c = free_running.now();
     let (new_io, new_task) = (free_running.insns(a, b), free_running.insns(b, c));
-    let run = run_in_interrupt(syst, cal, period, mem, task, ticks, isr_stack);
+    let run = run_in_interrupt(syst, cal, period, mem, R::wrap(task), ticks, isr_stack);
     let ctrl = controller_name(kind);
     println(format_args!("hash {name} {ctrl} {RATE_HZ} {ticks} {:016x}", run.hash.finish()));
     println(format_args!(
@@ -232,13 +333,13 @@ fn closed_loop(
         run.step.max,
         run.record.mean(cal.overhead),
         run.overruns,
-        run.task.safe_cause().is_some(),
+        run.task.safe(),
     ));
     if run.overruns > 0 {
         fail(format_args!("{} timer overruns: the instruction counts are invalid", run.overruns));
     }
-    if run.task.safe_cause().is_some() {
-        fail(format_args!("the task entered the safe state: {:?}", run.task.safe_cause()));
+    if run.task.safe() {
+        fail(format_args!("the task entered the safe state"));
     }
 }
 
@@ -298,38 +399,193 @@ fn run_in_interrupt<'m>(
     }
 }
 
-/// The controller and the plant timed apart, in thread mode: the loop of `ControlTask` written
-/// out (nominal scenario). Returns (controller, plant) per tick and `Controller::new`,
-/// `Plant::new` instructions.
+/// What [`levels`] measured.
+struct Levels {
+    /// `Controller::update_with_trig` alone.
+    ctrl: Stats,
+    /// `Plant::step` alone.
+    plant: Stats,
+    /// `ControlTask::step` over a [`Slot`] (the whole task as on a board, without the plant).
+    board: Stats,
+    new_ctrl: u64,
+    new_plant: u64,
+    new_board: u64,
+}
+
+/// The I/O of a board task: the measurement the drivers would deliver, the command they
+/// would apply. Here filled from and applied to the simulated plant outside the measurement.
+#[derive(Clone, Copy, PartialEq)]
+struct Slot {
+    m: Option<Measurement>,
+    trig: Option<Trig>,
+    cmd: Command,
+}
+
+impl Sensors for Slot {
+    #[inline]
+    fn read(&mut self) -> Option<Measurement> {
+        self.m.take()
+    }
+    #[inline]
+    fn heading_trig(&self) -> Option<Trig> {
+        self.trig
+    }
+}
+
+impl Actuators for Slot {
+    #[inline]
+    fn write(&mut self, cmd: &Command) {
+        self.cmd = *cmd;
+    }
+}
+
+/// One controller step in double precision: the code `scripts/firmware.sh` disassembles and
+/// [`levels`] times.
+#[no_mangle]
 #[inline(never)]
-fn levels(m: &Meter, kind: ControllerKind) -> (Stats, Stats, u64, u64) {
+fn ddwmr_controller_step_f64(
+    c: &mut Controller,
+    m: &Measurement,
+    trig: Trig,
+    pose_ref: &Pose,
+    ref_trig: Trig,
+    refs: &RefSample,
+) -> [f64; 2] {
+    c.update_with_trig(m, trig, pose_ref, ref_trig, refs).u
+}
+
+/// One controller step in single precision (see [`ddwmr_controller_step_f64`]).
+#[no_mangle]
+#[inline(never)]
+fn ddwmr_controller_step_f32(
+    c: &mut Controller<f32>,
+    m: &Measurement<f32>,
+    trig: Trig<f32>,
+    pose_ref: &Pose<f32>,
+    ref_trig: Trig<f32>,
+    refs: &RefSample<f32>,
+) -> [f32; 2] {
+    c.update_with_trig(m, trig, pose_ref, ref_trig, refs).u
+}
+
+/// One board-task step in double precision: read, watchdog, controller, reference robot,
+/// write (see [`levels`]).
+#[no_mangle]
+#[inline(never)]
+fn ddwmr_board_task_step_f64(t: &mut ControlTask<Slot>, now_ns: u64) -> Outcome {
+    t.step(now_ns)
+}
+
+/// One board-task step in single precision (see [`ddwmr_board_task_step_f64`]).
+#[no_mangle]
+#[inline(never)]
+fn ddwmr_board_task_step_f32(t: &mut ControlTask<Slot, f32>, now_ns: u64) -> Outcome {
+    t.step(now_ns)
+}
+
+/// The timed steps of precision `R`.
+trait Steps: Precision {
+    fn controller_step(
+        c: &mut Controller<Self>,
+        m: &Measurement<Self>,
+        trig: Trig<Self>,
+        pose_ref: &Pose<Self>,
+        ref_trig: Trig<Self>,
+        refs: &RefSample<Self>,
+    ) -> [Self; 2];
+    fn board_step(t: &mut ControlTask<Slot, Self>, now_ns: u64) -> Outcome;
+}
+
+impl Steps for f64 {
+    #[inline(always)]
+    fn controller_step(
+        c: &mut Controller,
+        m: &Measurement,
+        trig: Trig,
+        pose_ref: &Pose,
+        ref_trig: Trig,
+        refs: &RefSample,
+    ) -> [f64; 2] {
+        ddwmr_controller_step_f64(c, m, trig, pose_ref, ref_trig, refs)
+    }
+    #[inline(always)]
+    fn board_step(t: &mut ControlTask<Slot>, now_ns: u64) -> Outcome {
+        ddwmr_board_task_step_f64(t, now_ns)
+    }
+}
+
+impl Steps for f32 {
+    #[inline(always)]
+    fn controller_step(
+        c: &mut Controller<f32>,
+        m: &Measurement<f32>,
+        trig: Trig<f32>,
+        pose_ref: &Pose<f32>,
+        ref_trig: Trig<f32>,
+        refs: &RefSample<f32>,
+    ) -> [f32; 2] {
+        ddwmr_controller_step_f32(c, m, trig, pose_ref, ref_trig, refs)
+    }
+    #[inline(always)]
+    fn board_step(t: &mut ControlTask<Slot, f32>, now_ns: u64) -> Outcome {
+        ddwmr_board_task_step_f32(t, now_ns)
+    }
+}
+
+/// The controller, the plant and the board task timed apart, in thread mode, on the nominal
+/// scenario: the loop of `ControlTask` written out, each part between its own readings. The
+/// controller gets its inputs already in its precision (the conversion is the seam's, timed
+/// with the board task) and its reference from a reference robot of its precision, advanced
+/// outside the readings.
+#[inline(never)]
+fn levels<R: Steps>(m: &Meter, kind: ControllerKind) -> Levels {
     let cfg = SimConfig::paper(kind, RATE_HZ);
     let scenario = Scenario::nominal();
     let traj = scenario.trajectory;
     let a = m.now();
-    let mut ctrl = Controller::new(&cfg.controller).unwrap_or_else(|e| config_error(e));
+    let mut ctrl = Controller::<R>::with_precision(&cfg.controller).unwrap_or_else(|e| config_error(e));
     let b = m.now();
     let mut plant =
         Plant::new(cfg.plant, cfg.truth, RATE_HZ, cfg.initial_pose).unwrap_or_else(|e| config_error(e));
     let c = m.now();
-    let (new_ctrl, new_plant) = (m.insns(a, b), m.insns(b, c));
-    let mut reference = ReferenceRobot::new(&traj);
-    let dt = plant.dt();
+    let slot = Slot { m: None, trig: None, cmd: Command::SAFE };
+    let mut board = ControlTask::<Slot, R>::with_precision(&cfg.controller, &traj, watchdog(), slot)
+        .unwrap_or_else(|e| config_error(e));
+    let d = m.now();
+    let (new_ctrl, new_plant, new_board) = (m.insns(a, b), m.insns(b, c), m.insns(c, d));
+    let mut reference = R::Reference::start(&traj, plant.dt());
     let (mut sc, mut sp) = (Stats::default(), Stats::default());
     for k in 0..LEVEL_TICKS {
-        let meas = Measurement::from(&plant.state());
-        let trig = plant.heading_trig();
+        let meas = Measurement::from(&plant.state()).cast::<R>();
+        let trig = plant.heading_trig().cast::<R>();
+        let (pose_ref, ref_trig, refs) = (reference.pose(), reference.trig(), reference.now());
         let a = m.now();
-        let u = ctrl.update_with_trig(&meas, trig, &reference.pose, reference.trig, &reference.now).u;
+        let u = R::controller_step(&mut ctrl, &meas, trig, &pose_ref, ref_trig, &refs);
         let b = m.now();
-        plant.step(u);
+        plant.step(u.map(|x| x.to_f64()));
         let c = m.now();
         sc.add(m.insns(a, b));
         sp.add(m.insns(b, c));
-        reference.advance(&traj, (k + 1) as f64 * dt, dt);
+        reference.advance(k + 1);
     }
     if ctrl.signals().fault {
         fail(format_args!("the controller faulted in the level run"));
     }
-    (sc, sp, new_ctrl, new_plant)
+    // The board task over the same plant, restarted.
+    plant.reset(cfg.initial_pose);
+    let mut sb = Stats::default();
+    for k in 0..LEVEL_TICKS {
+        let io = board.io_mut();
+        io.m = Some(Measurement::from(&plant.state()));
+        io.trig = Some(plant.heading_trig());
+        let a = m.now();
+        R::board_step(&mut board, k * PERIOD_NS);
+        let b = m.now();
+        sb.add(m.insns(a, b));
+        plant.step(board.io().cmd.u);
+    }
+    if board.safe_cause().is_some() {
+        fail(format_args!("the board task entered the safe state: {:?}", board.safe_cause()));
+    }
+    Levels { ctrl: sc, plant: sp, board: sb, new_ctrl, new_plant, new_board }
 }

@@ -56,6 +56,11 @@ impl Cmdline {
 
     /// The number after `key=`, if given.
     pub fn value(&self, key: &str) -> Option<u64> {
-        self.words().filter_map(|w| w.strip_prefix(key)?.strip_prefix('=')).find_map(|v| v.parse().ok())
+        self.text(key).and_then(|v| v.parse().ok())
+    }
+
+    /// The word after `key=`, if given.
+    pub fn text(&self, key: &str) -> Option<&str> {
+        self.words().find_map(|w| w.strip_prefix(key)?.strip_prefix('='))
     }
 }

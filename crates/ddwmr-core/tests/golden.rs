@@ -7,11 +7,17 @@
 //! Run with and without `std` (`cargo test -p ddwmr-core --no-default-features`): the float
 //! maths are the libm crate either way, so both must match the one file.
 //!
+//! `runs_f32` holds the same runs with the single-precision controller and reference robot
+//! (`ControlTask<PlantIo, f32>`, `Simulation<f32>`): `hash` is the task's record stream (what the
+//! Cortex-M4F and M33 firmware and the C API run), `simulation_hash` the simulation's, whose
+//! records carry the `f64` reference pose instead of the controller's own (every other field is
+//! the task's, tick for tick: checked here).
+//!
 //! To regenerate the file after a deliberate change of the closed loop's results:
 //! `DDWMR_BLESS=1 cargo test --release -p ddwmr-core --test golden` (then commit it and say why).
 
 use ddwmr_core::{
-    ControlTask, ControllerKind, PlantIo, RecordHash, Scenario, SimConfig, Simulation, Watchdog,
+    ControlTask, ControllerKind, PlantIo, Record, RecordHash, Scenario, SimConfig, Simulation, Watchdog,
 };
 use serde_json::{json, Value};
 
@@ -51,13 +57,75 @@ fn golden() -> Vec<Value> {
     v["runs"].as_array().expect("a \"runs\" array").clone()
 }
 
-fn lookup(runs: &[Value], scenario: &str, controller: &str, ticks: u64) -> u64 {
+fn golden_f32() -> Vec<Value> {
+    let text = std::fs::read_to_string(FILE).unwrap_or_else(|e| panic!("{FILE}: {e}"));
+    let v: Value = serde_json::from_str(&text).unwrap();
+    v["runs_f32"].as_array().expect("a \"runs_f32\" array").clone()
+}
+
+fn entry<'a>(runs: &'a [Value], scenario: &str, controller: &str, ticks: u64) -> &'a Value {
     let e = runs
         .iter()
         .find(|r| r["scenario"] == scenario && r["controller"] == controller && r["ticks"] == ticks)
         .unwrap_or_else(|| panic!("no golden entry for {scenario}/{controller}/{ticks}"));
     assert_eq!(e["rate_hz"].as_f64(), Some(RATE_HZ));
-    u64::from_str_radix(e["hash"].as_str().unwrap(), 16).unwrap()
+    e
+}
+
+fn hex(v: &Value) -> u64 {
+    u64::from_str_radix(v.as_str().unwrap(), 16).unwrap()
+}
+
+fn lookup(runs: &[Value], scenario: &str, controller: &str, ticks: u64) -> u64 {
+    hex(&entry(runs, scenario, controller, ticks)["hash"])
+}
+
+/// The single-precision task and simulation of one run, in lockstep: every field of every
+/// record is the same but the reference pose (the task's own f32 one, the simulation's f64
+/// one), which agree to within `tol`. Returns (task hash, simulation hash) at each checkpoint.
+fn single_precision_hashes(
+    kind: ControllerKind,
+    scenario: &Scenario,
+    checkpoints: &[u64],
+) -> Vec<(u64, u64)> {
+    let cfg = SimConfig::paper(kind, RATE_HZ);
+    let mut sim = Simulation::<f32>::with_precision(cfg, scenario).unwrap();
+    let io = PlantIo::new(&cfg, scenario).unwrap();
+    let wd = Watchdog::new(1_000_000).unwrap();
+    let mut t =
+        ControlTask::<PlantIo, f32>::with_precision(&cfg.controller, &scenario.trajectory, wd, io).unwrap();
+    let (mut ht, mut hs) = (RecordHash::new(), RecordHash::new());
+    let mut out = Vec::new();
+    let mut worst = 0.0f64;
+    for k in 0..*checkpoints.last().unwrap() {
+        let r = sim.step();
+        t.step(k * 20_000);
+        let q = t.record();
+        let (a, b) = (r.pose_ref, q.pose_ref);
+        worst = worst.max((a.x - b.x).abs().max((a.y - b.y).abs()).max((a.phi - b.phi).abs()));
+        assert_eq!(Record { pose_ref: a, ..q }, r, "tick {k}: the records differ beyond the reference pose");
+        ht.push(&q);
+        hs.push(&r);
+        if checkpoints.contains(&(k + 1)) {
+            out.push((ht.finish(), hs.finish()));
+        }
+    }
+    // The f32 reference robot against the f64 one over the run (m and rad).
+    assert!(worst < 2e-6, "{kind:?}: the f32 reference pose is {worst:e} from the f64 one");
+    out
+}
+
+fn computed_f32() -> Vec<(&'static str, &'static str, u64, (u64, u64))> {
+    let mut computed = Vec::new();
+    for name in ddwmr_core::scenario::BUILTIN {
+        let scenario = Scenario::builtin(name).unwrap();
+        for (kind, ctrl) in kinds() {
+            for (n, h) in TICKS.iter().zip(single_precision_hashes(kind, &scenario, &TICKS)) {
+                computed.push((name, ctrl, *n, h));
+            }
+        }
+    }
+    computed
 }
 
 #[test]
@@ -81,16 +149,28 @@ fn simulation_matches_the_golden_hashes() {
                 )
             })
             .collect();
+        let runs_f32: Vec<String> = computed_f32()
+            .iter()
+            .map(|(s, c, n, (h, hs))| {
+                format!(
+                    r#"    {{"scenario": "{s}", "controller": "{c}", "rate_hz": {RATE_HZ}, "ticks": {n}, "hash": "{h:016x}", "simulation_hash": "{hs:016x}"}}"#
+                )
+            })
+            .collect();
         let about = "RecordHash (FNV-1a over 64-bit words of every Record field, crates/ddwmr-core/src/hash.rs) \
                      of the paper's six closed-loop runs (SimConfig::paper, built-in scenarios) from t = 0 over \
                      `ticks` base ticks. Checked by crates/ddwmr-core/tests/golden.rs (host, with and without \
                      std), tests/test_record_hashes.py (the wheel), crates/ddwmr-ffi/tests/c_api.rs (C) and \
-                     scripts/firmware.sh (Cortex-M4F, M7 and M33 under QEMU).";
+                     scripts/firmware.sh (Cortex-M4F, M7 and M33 under QEMU). runs_f32: the same runs with the \
+                     single-precision controller and reference robot; hash = ControlTask<PlantIo, f32>::record \
+                     (the C API's and the M4F/M33 firmware's stream), simulation_hash = Simulation<f32>::step \
+                     (the wheel's; its records carry the f64 reference pose).";
         let doc = format!(
-            "{{\n  \"about\": {},\n  \"regenerate\": {},\n  \"runs\": [\n{}\n  ]\n}}\n",
+            "{{\n  \"about\": {},\n  \"regenerate\": {},\n  \"runs\": [\n{}\n  ],\n  \"runs_f32\": [\n{}\n  ]\n}}\n",
             json!(about),
             json!("DDWMR_BLESS=1 cargo test --release -p ddwmr-core --test golden"),
-            runs.join(",\n")
+            runs.join(",\n"),
+            runs_f32.join(",\n")
         );
         serde_json::from_str::<Value>(&doc).expect("valid JSON");
         std::fs::write(FILE, doc).unwrap();
@@ -101,6 +181,25 @@ fn simulation_matches_the_golden_hashes() {
     for (s, c, n, h) in computed {
         assert_eq!(format!("{h:016x}"), format!("{:016x}", lookup(&runs, s, c, n)), "{s}/{c} over {n} ticks");
     }
+}
+
+#[test]
+fn single_precision_matches_the_golden_hashes() {
+    if std::env::var_os("DDWMR_BLESS").is_some() {
+        return; // written by simulation_matches_the_golden_hashes
+    }
+    let runs = golden_f32();
+    let computed = computed_f32();
+    assert_eq!(runs.len(), computed.len(), "one entry per run and tick count");
+    for (s, c, n, (h, hs)) in computed {
+        let e = entry(&runs, s, c, n);
+        assert_eq!(format!("{h:016x}"), format!("{:016x}", hex(&e["hash"])), "task: {s}/{c} over {n} ticks");
+        let want = hex(&e["simulation_hash"]);
+        assert_eq!(format!("{hs:016x}"), format!("{want:016x}"), "simulation: {s}/{c} over {n} ticks");
+    }
+    // Not the double-precision runs (a mix-up of the two tables would pass otherwise).
+    let f64_runs = golden();
+    assert!(runs.iter().all(|r| !f64_runs.iter().any(|q| q["hash"] == r["hash"])));
 }
 
 /// The bit-for-bit claim of `ControlTask` over `PlantIo` (runtime/task.rs): its record stream,
