@@ -17,8 +17,10 @@ import contextlib
 import difflib
 import json
 import math
+import os
+import stat
 import sys
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal, cast
@@ -106,9 +108,25 @@ TOP_KEYS: tuple[str, ...] = (
     "params",
     "gains",
     "power_stage",
+    "truth",
 )
 EVENT_KEYS: tuple[str, ...] = ("t", "quantity", "scale", "converter")
-SEGMENT_LEN = 6  # (t0, t1, v0, v1, w0, w1)
+SEGMENT_FIELDS: tuple[str, ...] = ("t0", "t1", "v0", "v1", "w0", "w1")
+SEGMENT_LEN = len(SEGMENT_FIELDS)
+# How the file checks phrase the core's verdicts (ConfigError.reason) on a value.
+_REASON_PHRASES: dict[str, str] = {
+    "not_positive": "expected a positive number",
+    "negative": "expected a number >= 0",
+    "not_finite": "expected a finite number",
+    "empty": "expected a non-empty string",
+}
+
+
+@dataclass(frozen=True)
+class _Segments:
+    """Segment rows for the core's trajectory check (what ddwmr.Trajectory holds)."""
+
+    segments: tuple[tuple[float, ...], ...]
 
 
 class ScenarioFileError(ValueError):
@@ -161,6 +179,10 @@ class ScenarioSpec:
     gains: dict[str, dict[str, float]] = field(default_factory=dict)
     # [power_stage]: the preset and its overrides (None: no table, the ideal stage).
     power_stage: dict[str, object] | None = None
+    # [truth]: the simulated plant's values where they differ from the nominal ones (None: no
+    # table, the plant is the nominal parameters); same layout as params / param_parts.
+    truth: dict[str, float] | None = None
+    truth_parts: dict[str, dict[str, float]] = field(default_factory=dict)
 
     @property
     def controllers(self) -> tuple[str, ...]:
@@ -182,12 +204,53 @@ class ScenarioSpec:
 # --------------------------------------------------------------------------- parsing
 
 
+#: The largest scenario file read (a real one is a few kB; this bounds what a link to
+#: /dev/zero, or any huge file, can make the loader read).
+MAX_FILE_BYTES = 1 << 20
+#: The deepest nesting of tables and arrays accepted (the schema needs 3).
+MAX_NESTING = 16
+
+
+def _read(path: str | Path) -> bytes:
+    """The bytes of a regular file of at most MAX_FILE_BYTES (OSError / ValueError otherwise).
+    Opened without blocking, so a FIFO does not hang the loader before it is refused."""
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
+    with os.fdopen(fd, "rb") as fh:
+        mode = os.fstat(fh.fileno()).st_mode
+        if not stat.S_ISREG(mode):
+            kind = "a folder" if stat.S_ISDIR(mode) else "a device, pipe or socket"
+            raise ValueError(f"not a regular file ({kind})")
+        data = fh.read(MAX_FILE_BYTES + 1)
+    if len(data) > MAX_FILE_BYTES:
+        raise ValueError(f"larger than {MAX_FILE_BYTES // 1024} KiB; a scenario file is a few kB")
+    return data
+
+
+def _depth(doc: object) -> int:
+    """How deeply tables and arrays nest in `doc` (iterative: no recursion limit to hit)."""
+    deepest, stack = 0, [(doc, 0)]
+    while stack:
+        value, level = stack.pop()
+        if isinstance(value, Mapping):
+            children: Iterable[object] = value.values()
+        elif isinstance(value, list):
+            children = value
+        else:
+            continue
+        deepest = max(deepest, level + 1)
+        if deepest > MAX_NESTING:
+            break
+        stack.extend((child, level + 1) for child in children)
+    return deepest
+
+
 def load(path: str | Path) -> ScenarioSpec:
-    """Read and validate a scenario file; raise ScenarioFileError on any problem."""
+    """Read and validate a scenario file; raise ScenarioFileError on any problem (including a
+    file that is not regular, larger than MAX_FILE_BYTES or nested deeper than MAX_NESTING)."""
     shown = str(path)
     try:
-        with open(path, "rb") as fh:
-            doc = tomllib.load(fh)
+        text = _read(path).decode("utf-8")
+        doc = tomllib.loads(text)
     except OSError as exc:
         raise ScenarioFileError(shown, None, f"cannot read file: {exc.strerror or exc}") from exc
     except UnicodeDecodeError as exc:
@@ -195,6 +258,12 @@ def load(path: str | Path) -> ScenarioSpec:
     except tomllib.TOMLDecodeError as exc:
         # tomllib's message already ends with "(at line L, column C)".
         raise ScenarioFileError(shown, None, f"invalid TOML: {exc}") from exc
+    except RecursionError as exc:
+        raise ScenarioFileError(shown, None, f"nested deeper than {MAX_NESTING} levels") from exc
+    except ValueError as exc:
+        raise ScenarioFileError(shown, None, str(exc)) from exc
+    if _depth(doc) > MAX_NESTING:
+        raise ScenarioFileError(shown, None, f"nested deeper than {MAX_NESTING} levels")
     return parse(doc, shown, default_name=Path(path).stem)
 
 
@@ -219,11 +288,13 @@ def parse(doc: Mapping[str, Any], path: str, default_name: str = "custom") -> Sc
         td=None if td_raw is None else chk.positive(td_raw, "td"),
         omega_ref_dot=None if ord_raw is None else chk.choice(ord_raw, "omega_ref_dot", OMEGA_REF_DOT),
         segments=chk.trajectory(top["trajectory"], "trajectory"),
-        events=chk.events(top.get("events", []), "events"),
+        events=chk.events(top.get("events", []), "events", rate_hz),
         params=chk.geometry(top.get("params", {}), "params"),
         param_parts=chk.parts(top.get("params", {}), "params"),
         gains=chk.gains(top.get("gains", {}), "gains"),
         power_stage=None if "power_stage" not in top else chk.power_stage(top["power_stage"], "power_stage"),
+        truth=None if "truth" not in top else chk.geometry(top["truth"], "truth"),
+        truth_parts=chk.parts(top.get("truth", {}), "truth"),
     )
 
 
@@ -331,9 +402,20 @@ class _Checker:
         return value
 
     def name(self, value: object, key: str) -> str:
-        if not isinstance(value, str) or not value.strip():
+        if not isinstance(value, str):
             raise self.fail(key, f"expected a non-empty string, got {_describe(value)}")
+        with self.core_rules(key, value):
+            _ddwmr.check_name(value)  # the core's rule: a visible character
         return value
+
+    @contextlib.contextmanager
+    def core_rules(self, key: str, value: object) -> Iterator[None]:
+        """The core's verdict on a value (the rule is the core's, so the file loader and the
+        Python API agree), phrased like the file checks' messages."""
+        try:
+            yield
+        except ConfigError as exc:
+            raise self.fail(key, f"{_REASON_PHRASES.get(exc.reason or '', str(exc))}, got {_describe(value)}") from exc
 
     def array(self, value: object, key: str, length: int | None = None) -> list[Any]:
         if not isinstance(value, list):
@@ -379,59 +461,58 @@ class _Checker:
         for i, row in enumerate(rows):
             rkey = _join(key, i)
             items = self.array(row, rkey, SEGMENT_LEN)
-            seg = tuple(self.number(v, _join(rkey, j)) for j, v in enumerate(items))
-            self._check_segment_times(seg, out[-1] if out else None, rkey, i)
-            out.append(seg)
+            out.append(tuple(self.number(v, _join(rkey, j)) for j, v in enumerate(items)))
+        # Times: the core's rules (t0 >= 0, t1 > t0, contiguous within 1e-12 relative).
+        try:
+            _ddwmr.check_trajectory(_Segments(tuple(out)))
+        except ConfigError as exc:
+            i = exc.index or 0
+            j = SEGMENT_FIELDS.index(exc.param.rsplit(".", 1)[-1]) if exc.param and "segment." in exc.param else 0
+            got = out[i][j]
+            expected = {
+                "negative": "expected a start time >= 0",
+                "not_increasing": f"expected t1 > t0 = {out[i][0]!r}",
+                "not_contiguous": (
+                    f"expected {out[i - 1][1]!r} (the end of segment {i - 1}; segments must be contiguous), "
+                ),
+            }.get(exc.reason or "")
+            if expected is None:
+                raise self.fail(_join(key, i), str(exc)) from exc
+            sep = "" if expected.endswith(" ") else ", "
+            raise self.fail(_join(_join(key, i), j), f"{expected}{sep}got {got!r}") from exc
         return out
 
-    def _check_segment_times(
-        self, seg: tuple[float, ...], prev: tuple[float, ...] | None, key: str, index: int
-    ) -> None:
-        t0, t1 = seg[0], seg[1]
-        if prev is None and t0 < 0:
-            raise self.fail(_join(key, 0), f"expected a start time >= 0, got {t0!r}")
-        if t1 <= t0:
-            raise self.fail(_join(key, 1), f"expected t1 > t0 = {t0!r}, got {t1!r}")
-        # Contiguity is what makes the reference well defined between segments.
-        if prev is not None and t0 != prev[1]:
-            raise self.fail(
-                _join(key, 0),
-                f"expected {prev[1]!r} (the end of segment {index - 1}; segments must be "
-                f"contiguous), got {t0!r}",
-            )
-
-    def events(self, value: object, key: str) -> list[EventSpec]:
+    def events(self, value: object, key: str, rate_hz: int | None = None) -> list[EventSpec]:
         rows = self.array(value, key)
         events = [self.event(row, _join(key, i)) for i, row in enumerate(rows)]
-        self._check_event_clashes(events, key)
+        # The core's rule for the table: no two events set the same quantity of the same
+        # converter on one tick (at the file's rate; a --rate override is checked again when the
+        # simulation is built).
+        try:
+            _ddwmr.check_events(events, rate_hz)
+        except ConfigError as exc:
+            if exc.reason != "same_tick" or exc.index is None:
+                raise self.fail(key, str(exc)) from exc
+            # The core's index counts events in time order.
+            ordered = sorted(range(len(events)), key=lambda i: events[i].t)
+            i = ordered[exc.index]
+            ev = events[i]
+            raise self.fail(
+                _join(key, i),
+                f"sets {ev.quantity} of the {ev.converter} converter(s) on the same tick as an earlier event "
+                f"(t = {ev.t!r} s at {rate_hz} Hz); their order would decide the result",
+            ) from exc
         return events
 
     def event(self, value: object, key: str) -> EventSpec:
         tab = self.table(value, key, EVENT_KEYS, required=("t", "quantity", "scale"))
-        return EventSpec(
-            t=self.non_negative(tab["t"], _join(key, "t")),
-            quantity=cast(Quantity, self.choice(tab["quantity"], _join(key, "quantity"), QUANTITIES)),
-            scale=self.positive(tab["scale"], _join(key, "scale")),
-            converter=cast(
-                ConverterName, self.choice(tab.get("converter", "both"), _join(key, "converter"), CONVERTERS)
-            ),
-        )
-
-    def _check_event_clashes(self, events: list[EventSpec], key: str) -> None:
-        # Two events setting the same quantity of the same converter at the same
-        # instant have no meaningful order (the scale is absolute): reject them.
-        seen: dict[tuple[float, str, str], int] = {}
-        for i, ev in enumerate(events):
-            sides = ("right", "left") if ev.converter == "both" else (ev.converter,)
-            for side in sides:
-                slot = (ev.t, ev.quantity, side)
-                if slot in seen:
-                    raise self.fail(
-                        _join(key, i),
-                        f"sets {ev.quantity} of the {side} converter at t = {ev.t!r} s, "
-                        f"which events[{seen[slot]}] already does",
-                    )
-                seen[slot] = i
+        t = self.non_negative(tab["t"], _join(key, "t"))
+        quantity = cast(Quantity, self.choice(tab["quantity"], _join(key, "quantity"), QUANTITIES))
+        scale = self.number(tab["scale"], _join(key, "scale"))
+        converter = cast(ConverterName, self.choice(tab.get("converter", "both"), _join(key, "converter"), CONVERTERS))
+        # The scale's rule is the core's (R > 0, E >= 0): EventSpec is ddwmr.Event, validated when built.
+        with self.core_rules(_join(key, "scale"), tab["scale"]):
+            return EventSpec(t=t, quantity=quantity, scale=scale, converter=converter)
 
     def geometry(self, value: object, key: str) -> dict[str, float]:
         tab = self.table(value, key, (*GEOMETRY_KEYS, *PART_KEYS))
@@ -516,6 +597,10 @@ def _file_key(context: str, param: str | None, index: int | None) -> str:
     while building `context`; the context key when the parameter maps to nothing closer."""
     if not param:
         return context
+    if context == "truth" or context.startswith("truth."):
+        # [truth] has the layout of [params]: find the key as for params, then rename it.
+        key = _file_key("params" + context.removeprefix("truth"), param, index)
+        return "truth" + key.removeprefix("params") if key.startswith("params") else context
     head, _, leaf = param.partition(".")
     if head in PART_KEYS and (not leaf or leaf in PART_KEYS[head]):
         return f"params.{param}"
@@ -573,6 +658,9 @@ def build(spec: ScenarioSpec) -> BuiltScenario:
     options = dict(spec.simulation_options)
     if spec.power_stage is not None:
         options["power_stage"] = _build_power_stage(spec.power_stage, path)
+    params = _build_params(spec)
+    if spec.truth is not None:
+        options["truth"] = _build_truth(spec, params)
     return BuiltScenario(
         path=path,
         scenario=scenario,
@@ -581,7 +669,7 @@ def build(spec: ScenarioSpec) -> BuiltScenario:
         rate_hz=spec.rate_hz,
         seconds=spec.seconds if spec.seconds is not None else float(trajectory.duration),
         initial_pose=spec.initial_pose,
-        params=_build_params(spec),
+        params=params,
         gains={c: g for c in spec.controllers if (g := _build_gains(spec, c)) is not None},
         options=options,
     )
@@ -606,6 +694,18 @@ def _build_params(spec: ScenarioSpec) -> Params | None:
             parts[part] = getattr(base, part).replace(**values)
     with _config_errors(spec.path, "params"):
         return cast(Params, base.replace(**spec.params, **parts))
+
+
+def _build_truth(spec: ScenarioSpec, nominal: Params | None) -> Params:
+    """The plant's parameters: the nominal ones with the [truth] table's values replacing theirs
+    (errors are reported against truth.* keys, which mirror params.*)."""
+    base = nominal if nominal is not None else Params()
+    parts: dict[str, Any] = {}
+    for part, values in spec.truth_parts.items():
+        with _config_errors(spec.path, f"truth.{part}"):
+            parts[part] = getattr(base, part).replace(**values)
+    with _config_errors(spec.path, "truth"):
+        return cast(Params, base.replace(**(spec.truth or {}), **parts))
 
 
 def _build_gains(spec: ScenarioSpec, controller: str) -> SwitchedGains | AverageGains | None:

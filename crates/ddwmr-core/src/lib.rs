@@ -37,6 +37,7 @@ pub mod reference;
 pub mod runtime;
 pub mod scenario;
 pub mod sim;
+pub mod trace;
 pub mod trajectory;
 pub mod wheels;
 
