@@ -3,7 +3,8 @@
 # its panic handler calling an undefined function, links the C closed-loop test against it with
 # gcc and --gc-sections (so the link itself fails if any panic path survived), and runs it on
 # every golden run of
-# tests/golden/record_hashes.json: each must end on the Rust Simulation's hash.
+# tests/golden/record_hashes.json: each must end on the Rust Simulation's hash (runs_f32: the
+# single-precision controller, on the f32 ControlTask's hash).
 # Usage: bash scripts/c_api.sh   (called by .ci/run)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -21,8 +22,11 @@ gcc -std=c11 -O2 -Wall -Wextra -Werror -pedantic -Icrates/ddwmr-ffi/include \
   -o "$out/closed_loop"
 runs=$(python3 - <<'PY'
 import json
-for r in json.load(open("tests/golden/record_hashes.json"))["runs"]:
+doc = json.load(open("tests/golden/record_hashes.json"))
+for r in doc["runs"]:
     print(r["scenario"], r["controller"], r["ticks"], r["hash"])
+for r in doc["runs_f32"]:
+    print(r["scenario"], r["controller"] + ":f32", r["ticks"], r["hash"])
 PY
 )
 # shellcheck disable=SC2086  # one word per argument

@@ -20,6 +20,7 @@ __all__ = [
     "OMEGA_REF_DOT",
     "PLANTS",
     "PLANT_SIGNALS",
+    "PRECISIONS",
     "QUANTITIES",
     "REASONS",
     "RECTIFIERS",
@@ -84,6 +85,7 @@ OMEGA_REF_DOT: tuple[str, ...]
 QUANTITIES: tuple[str, ...]
 CONVERTERS: tuple[str, ...]
 RECTIFIERS: tuple[str, ...]
+PRECISIONS: tuple[str, ...]
 REASONS: tuple[str, ...]
 
 class ConfigError(ValueError):
@@ -176,6 +178,7 @@ class Simulation:
         rates_hz: Sequence[float] | None = None,
         metrics_from: float | None = None,
         power_stage: Any | None = None,
+        precision: str = "f64",
     ) -> Self: ...
     def step(self) -> Record: ...
     def run(
@@ -203,6 +206,8 @@ class Simulation:
     def dt(self) -> float: ...
     @property
     def fault_count(self) -> int: ...
+    @property
+    def precision(self) -> str: ...
     @property
     def fault_tick(self) -> int | None: ...
     @property

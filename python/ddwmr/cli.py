@@ -174,6 +174,10 @@ def build_parser() -> argparse.ArgumentParser:
                           "switching, whose chaos moves single-run metrics by up to 2x). Report medians "
                           "and min-max ranges; 'better' only when the ranges are apart "
                           f"(default: {ENSEMBLE_DEFAULT}; 1: a single run, no ensemble)")
+    rep.add_argument("--precision", choices=sf.PRECISIONS, default="f64",
+                     help="f32: also run each controller once computing in single precision (as on a "
+                          "Cortex-M4F) and add its column to the report, each metric marked inside or "
+                          "outside the f64 range widened by 10 %% (default: f64 only)")
     _common_options(rep, defaults=True)
     rep.set_defaults(func=cmd_reproduce)
 
@@ -367,8 +371,22 @@ def _ensemble_runs(name: str, results: Sequence[ex.Ensemble]) -> list[dict[str, 
     return runs
 
 
+def _add_precision(built: sf.BuiltScenario, sampling: ex.Sampling, runs: Sequence[dict[str, Any]],
+                   precision: str) -> None:
+    """Runs each controller of `runs` once (k = 0) with the controller in `precision` and adds
+    its metrics and faults to the run as its "f32" block (report.py)."""
+    other = dataclasses.replace(built, options={**built.options, "precision": precision})
+    for run in runs:
+        tag = f"{built.name} / {run['controller']} / {precision}"
+        _progress(f"{tag}: {sampling.total_steps} steps ...")
+        o = ex.outcome_of(other, run["controller"], sampling.total_steps)
+        _progress(f"{tag}: done in {o.wall_s:.1f} s")
+        _warn_fault(tag, o.fault)
+        run[precision] = {"metrics": o.metrics, "faults": _fault_list([o.fault])}
+
+
 def _status(runs: Sequence[Mapping[str, Any]]) -> int:
-    return EXIT_FAULT if any(r.get("faults") for r in runs) else EXIT_OK
+    return EXIT_FAULT if any(r.get("faults") or (r.get("f32") or {}).get("faults") for r in runs) else EXIT_OK
 
 
 # --------------------------------------------------------------------------- commands
@@ -404,7 +422,10 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
             results = _run_ensembles(b, per_ctrl, sampling, offsets, counter, 6)
             figures[b.name] = out / f"{b.name}.png"
             _plot({e.controller: e.first.plot for e in results}, b, stage.path(figures[b.name]), figures[b.name])
-            runs += _ensemble_runs(b.name, results)
+            these = _ensemble_runs(b.name, results)
+            if args.precision != "f64":
+                _add_precision(b, sampling, these, args.precision)
+            runs += these
         meta = _meta(built, args.seconds if args.seconds is not None else built[0].seconds)
         if len(offsets) > 1:  # --ensemble 1 writes exactly the single-run files
             meta.update(ensemble_size=len(offsets), ensemble_offsets_m=offsets)

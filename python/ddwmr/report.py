@@ -6,7 +6,10 @@ with the metric keys of ``ddwmr.Simulation.metrics()`` (docs/model.md §7), opti
 slightly different initial poses (see `ensemble_summary`), and ``"faults"``: a list of
 ``{"member": k, "tick": int, "t": float}``, one per run (ensemble member k) whose safe state
 latched. Without an ensemble a value is its own range, and every rule below reduces to the
-single-run one (`compare`). A scenario where either controller faulted is not ranked. Nothing
+single-run one (`compare`). ``"f32"`` (optional, `ddwmr reproduce --precision f32`): the same
+pair run with the single-precision controller, ``{"metrics": {...}, "faults": [...]}``; each of
+its metrics is checked against the double-precision range widened by `F32_WIDEN` (`f32_inside`)
+and shown beside it; it takes no part in the ranking. A scenario where either controller faulted is not ranked. Nothing
 here runs a simulation, so the comparison logic is testable on hand-made numbers.
 
 Names (scenarios come from files anyone may write) are shown through `printable`: control
@@ -36,6 +39,8 @@ __all__ = [
     "compare",
     "compare_ranges",
     "ensemble_summary",
+    "F32_WIDEN",
+    "f32_inside",
     "faults",
     "printable",
     "paper_verdict",
@@ -91,6 +96,10 @@ def printable(text: object) -> str:
 
     return "".join(shown(ch) for ch in str(text))
 
+
+# The single-precision controller's metrics count as faithful when inside the double-precision
+# min-max range widened by 10 % of each end's magnitude: [min - 0.1 |min|, max + 0.1 |max|].
+F32_WIDEN = 0.10
 
 # --------------------------------------------------------------------------- logic
 
@@ -182,6 +191,69 @@ def _spread(run: Mapping[str, Any], key: str) -> Spread | None:
         return None if median is None or lo is None or hi is None else Spread(median, lo, hi)
     value = _value(run.get("metrics", {}), key)
     return None if value is None else Spread(value, value, value)
+
+
+def _widened(spread: Spread) -> tuple[float, float]:
+    return spread.lo - F32_WIDEN * abs(spread.lo), spread.hi + F32_WIDEN * abs(spread.hi)
+
+
+def f32_inside(run: Mapping[str, Any]) -> dict[str, bool | None]:
+    """Per metric: is the run's single-precision value inside the double-precision range (the
+    ensemble's, else the single value) widened by `F32_WIDEN`? None where either side has no
+    value; empty without an f32 block. A faulted f32 run is inside nowhere."""
+    single = run.get("f32")
+    if not single:
+        return {}
+    faulted = bool(single.get("faults"))
+    out: dict[str, bool | None] = {}
+    for info in METRICS:
+        spread, value = _spread(run, info.key), _value(single.get("metrics", {}), info.key)
+        if spread is None or value is None:
+            out[info.key] = False if faulted else None
+            continue
+        lo, hi = _widened(spread)
+        out[info.key] = not faulted and lo <= value <= hi
+    return out
+
+
+def _has_f32(runs: Sequence[Mapping[str, Any]]) -> bool:
+    return any(r.get("f32") for r in runs)
+
+
+def _f32_cell(run: Mapping[str, Any], info: MetricInfo) -> str:
+    """The f32 value and whether it is inside the widened f64 range."""
+    single = run.get("f32")
+    if not single:
+        return "n/a"
+    value = _value(single.get("metrics", {}), info.key)
+    if value is None:
+        return "n/a"
+    inside = f32_inside(run).get(info.key)
+    mark = "" if inside is None else " (inside)" if inside else " (**outside**)"
+    return _fmt_short(value, info.unit) + mark
+
+
+def f32_statement(scenario: str, per_ctrl: Mapping[str, Mapping[str, Any]]) -> str:
+    """One sentence on the single-precision runs of a scenario ('' when there are none)."""
+    parts, checked = [], 0
+    for c, run in per_ctrl.items():
+        if not run.get("f32"):
+            continue
+        inside = f32_inside(run)
+        checked += 1
+        if faults(run["f32"]):
+            parts.append(f"the {printable(c)} controller's f32 run faulted")
+            continue
+        outside = [k for k, v in inside.items() if v is False]
+        if outside:
+            parts.append(f"the {printable(c)} controller's f32 {_labels(outside)} fell outside the f64 range "
+                         f"widened by {F32_WIDEN:.0%}")
+    if not checked:
+        return ""
+    if not parts:
+        return (f"On {printable(scenario)}, every metric of the f32 controller lay inside the f64 "
+                f"range widened by {F32_WIDEN:.0%}.")
+    return f"On {printable(scenario)}, " + "; ".join(parts) + "."
 
 
 def _median(run: Mapping[str, Any], key: str) -> float | None:
@@ -432,10 +504,13 @@ def verdict_sentence(verdict: Verdict) -> str:
 
 def _md_table(per_ctrl: Mapping[str, Mapping[str, Any]], controllers: Sequence[str]) -> list[str]:
     verdicts = _verdicts(per_ctrl)
-    head = ["metric", "unit", *(printable(c) for c in controllers), "better"]
+    single = [c for c in controllers if per_ctrl.get(c, {}).get("f32")]
+    head = ["metric", "unit", *(printable(c) for c in controllers), *(f"{printable(c)} f32" for c in single),
+            "better"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for info in METRICS:
         cells = [_fmt_cell(per_ctrl.get(c, {}), info) for c in controllers]
+        cells += [_f32_cell(per_ctrl[c], info) for c in single]
         better = _better_cell(info, verdicts.get(info.key))
         lines.append("| " + " | ".join([info.label, info.unit, *cells, better]) + " |")
     return lines
@@ -470,6 +545,8 @@ def summary_table(runs: Sequence[Mapping[str, Any]], meta: Mapping[str, Any] | N
         for c in controllers:
             if faults(per_ctrl.get(c, {})):
                 out.append(f"  FAULT {printable(c)}: {_fault_text(per_ctrl[c])}; not ranked")
+        if _has_f32(list(per_ctrl.values())):
+            out.append("  " + f32_statement(scenario, per_ctrl))
         out.append("")
     if all(c in controllers for c in _PAIR):
         out.append(verdict_sentence(paper_verdict(runs)))
@@ -504,6 +581,9 @@ def write_metrics_json(path: str | Path, runs: Sequence[Mapping[str, Any]], meta
         if _has_ensemble(r):
             out["ensemble"] = {k: dict(v) for k, v in r["ensemble"].items()}
         out["faults"] = [dict(f) for f in faults(r)]
+        if r.get("f32"):
+            out["f32"] = {"metrics": dict(r["f32"]["metrics"]), "faults": [dict(f) for f in faults(r["f32"])],
+                          "inside_widened_f64_range": f32_inside(r)}
         return out
 
     doc = {"meta": dict(meta), "units": {m.key: m.unit for m in METRICS}, "runs": [entry(r) for r in runs]}
@@ -550,6 +630,14 @@ def _what_was_run(meta: Mapping[str, Any], runs: Sequence[Mapping[str, Any]]) ->
     ]
     if _ranged(runs):
         lines.append(_ensemble_bullet(meta))
+    if _has_f32(runs):
+        lines.append(
+            "- Single precision: the f32 columns are one run (k = 0) of each controller computing in "
+            "`f32` (controller and reference robot; the plant and the metrics stay `f64`, docs/model.md "
+            "§9). Each value is marked inside or outside the f64 "
+            + ("ensemble's min–max range" if _ranged(runs) else "value")
+            + f" widened by {F32_WIDEN:.0%} of each end's magnitude. The f32 runs are not ranked."
+        )
     scenarios = meta.get("scenarios", {})
     for name in _ordered_scenarios(runs):
         if name in scenarios:
@@ -613,6 +701,8 @@ def write_report_md(
     for scenario in _ordered_scenarios(runs):
         lines += [f"## Scenario: {printable(scenario)}", "", *_md_table(table[scenario], controllers), ""]
         lines += [scenario_statement(scenario, table[scenario]), ""]
+        if _has_f32(list(table[scenario].values())):
+            lines += [f32_statement(scenario, table[scenario]), ""]
         if scenario in figures:
             lines += [f"![{printable(scenario)}]({_relative(figures[scenario], target.parent)})", ""]
     lines += [

@@ -65,6 +65,7 @@ CONTROLLERS: tuple[str, ...] = _ddwmr.CONTROLLERS
 CONTROLLER_CHOICES: tuple[str, ...] = (*CONTROLLERS, "both")
 PLANTS: tuple[str, ...] = _ddwmr.PLANTS
 OMEGA_REF_DOT: tuple[str, ...] = _ddwmr.OMEGA_REF_DOT
+PRECISIONS: tuple[str, ...] = _ddwmr.PRECISIONS
 QUANTITIES: tuple[str, ...] = _ddwmr.QUANTITIES
 CONVERTERS: tuple[str, ...] = _ddwmr.CONVERTERS
 TRAJECTORY_PRESETS: tuple[str, ...] = ("paper",)
@@ -101,6 +102,7 @@ TOP_KEYS: tuple[str, ...] = (
     "rates_hz",
     "td",
     "omega_ref_dot",
+    "precision",
     "seconds",
     "initial_pose",
     "trajectory",
@@ -172,6 +174,8 @@ class ScenarioSpec:
     rates_hz: tuple[int, int, int] | None = None
     td: float | None = None
     omega_ref_dot: str | None = None
+    # The controller's scalar, "f64" or "f32" (None: the default, f64).
+    precision: str | None = None
     segments: list[tuple[float, ...]] | Literal["paper"] = "paper"
     events: list[EventSpec] = field(default_factory=list)
     params: dict[str, float] = field(default_factory=dict)
@@ -197,6 +201,7 @@ class ScenarioSpec:
             "rates_hz": None if self.rates_hz is None else tuple(float(r) for r in self.rates_hz),
             "td": self.td,
             "omega_ref_dot": self.omega_ref_dot,
+            "precision": self.precision,
         }
         return {k: v for k, v in options.items() if v is not None}
 
@@ -275,7 +280,7 @@ def parse(doc: Mapping[str, Any], path: str, default_name: str = "custom") -> Sc
     controller = chk.choice(top.get("controller", "switched"), "controller", CONTROLLER_CHOICES)
     seconds_raw = top.get("seconds")
     rate_hz = chk.positive_int(top.get("rate_hz", DEFAULT_RATE_HZ), "rate_hz", unit="Hz")
-    td_raw, ord_raw = top.get("td"), top.get("omega_ref_dot")
+    td_raw, ord_raw, prec_raw = top.get("td"), top.get("omega_ref_dot"), top.get("precision")
     return ScenarioSpec(
         path=path,
         name=chk.name(top.get("name", default_name), "name"),
@@ -287,6 +292,7 @@ def parse(doc: Mapping[str, Any], path: str, default_name: str = "custom") -> Sc
         rates_hz=None if "rates_hz" not in top else chk.level_rates(top["rates_hz"], "rates_hz", rate_hz),
         td=None if td_raw is None else chk.positive(td_raw, "td"),
         omega_ref_dot=None if ord_raw is None else chk.choice(ord_raw, "omega_ref_dot", OMEGA_REF_DOT),
+        precision=None if prec_raw is None else chk.choice(prec_raw, "precision", PRECISIONS),
         segments=chk.trajectory(top["trajectory"], "trajectory"),
         events=chk.events(top.get("events", []), "events", rate_hz),
         params=chk.geometry(top.get("params", {}), "params"),
@@ -589,7 +595,7 @@ class BuiltScenario:
 
 
 _LEVEL_RATE_NAMES = ("rates.high_hz", "rates.medium_hz", "rates.low_hz")
-_TOP_LEVEL_NAMES = ("rate_hz", "td", "omega_ref_dot", "initial_pose", "events")
+_TOP_LEVEL_NAMES = ("rate_hz", "td", "omega_ref_dot", "precision", "initial_pose", "events")
 
 
 def _file_key(context: str, param: str | None, index: int | None) -> str:

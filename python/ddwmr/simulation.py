@@ -24,7 +24,9 @@ class Simulation(_ddwmr.Simulation):
     ``power_stage`` (default :meth:`PowerStage.ideal`; the controller never sees it).
     ``rates_hz`` = (high, medium, low) level rates, each dividing ``rate_hz``; ``td`` is the
     dirty-derivative time constant; ``omega_ref_dot`` = "dirty" or "analytic" (eq. 5). Metrics
-    accumulate from ``metrics_from`` seconds on.
+    accumulate from ``metrics_from`` seconds on. ``precision`` = "f64" (the default) or "f32":
+    the controller and its reference robot in single precision, as on a Cortex-M4F (the plant,
+    the records' reference pose and the metrics stay double precision; docs/model.md §9).
     """
 
     controller: str
@@ -46,6 +48,7 @@ class Simulation(_ddwmr.Simulation):
         rates_hz: tuple[float, float, float] | None = None,
         metrics_from: float = 2.0,
         power_stage: PowerStage | None = None,
+        precision: Literal["f64", "f32"] = "f64",
     ) -> Simulation:
         if scenario is None:
             scenario = Scenario.builtin("nominal")
@@ -65,6 +68,7 @@ class Simulation(_ddwmr.Simulation):
         self = super().__new__(
             cls, controller, scenario, Params() if params is None else params, gains, plant, rate_hz,
             initial_pose, truth, td, omega_ref_dot, rates_hz, metrics_from, _checked_stage(power_stage),
+            precision,
         )
         self.controller = controller
         self.scenario = scenario
@@ -76,7 +80,7 @@ class Simulation(_ddwmr.Simulation):
     def __repr__(self) -> str:
         return (
             f"Simulation(controller={self.controller!r}, scenario={self.scenario.name!r}, "
-            f"rate_hz={1.0 / self.dt:g}, tick={self.tick})"
+            f"rate_hz={1.0 / self.dt:g}, precision={self.precision!r}, tick={self.tick})"
         )
 
 

@@ -55,13 +55,14 @@ pub use params::{
 pub use plant::{Plant, PlantModel, PlantState, PowerStage, PowerStageStats, Rectifier};
 pub use plant_io::{Drive, PlantIo};
 pub use pose::Pose;
+pub use real::Scalar;
 pub use runtime::executor::{Clock, Counters, Executor, ExecutorConfig, ManualClock, Task, TickInfo};
 pub use runtime::overrun::OverrunPolicy;
 pub use runtime::task::{ControlTask, SafeCause};
 pub use runtime::timing::{Histogram, TickTimes};
 pub use runtime::watchdog::Watchdog;
 pub use scenario::{Converter, Event, Quantity, Scenario};
-pub use sim::{Record, SimConfig, Simulation};
+pub use sim::{AnySimulation, Record, SimConfig, Simulation};
 pub use trajectory::{Segment, Trajectory};
 
 /// Emits its items only when this crate is built without `std`. Used by the no_std check crate

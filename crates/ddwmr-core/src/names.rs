@@ -7,6 +7,7 @@ use crate::control::ControllerKind;
 use crate::error::{lookup, Result};
 use crate::params::OmegaRefDot;
 use crate::plant::{PlantModel, Rectifier};
+use crate::real::Scalar;
 use crate::scenario::{Converter, Quantity};
 
 /// An option with stable text names.
@@ -66,6 +67,12 @@ impl Named for Rectifier {
     const NAMES: &'static [&'static str] = &["synchronous", "diode"];
 }
 
+impl Named for Scalar {
+    const PARAM: &'static str = "precision";
+    const VARIANTS: &'static [Self] = &[Scalar::F64, Scalar::F32];
+    const NAMES: &'static [&'static str] = &["f64", "f32"];
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -89,6 +96,7 @@ mod tests {
         round_trip::<Quantity>();
         round_trip::<Converter>();
         round_trip::<crate::plant::Rectifier>();
+        round_trip::<Scalar>();
         assert_eq!(ControllerKind::from_name("Switched").unwrap_err().reason.id(), "unknown_name");
     }
 }

@@ -18,6 +18,18 @@ use crate::math;
 pub use crate::math::single;
 use crate::wheels::Lane;
 
+/// The scalar of a controller chosen at run time, by front ends that take it as a value (the
+/// Python package's `precision="f32"`, a scenario file's `precision = "f32"`, the C API's
+/// `precision` field); Rust code picks the type parameter directly (`Simulation<f32>`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Scalar {
+    /// Double precision (the default; every result bit for bit that of the `f64` code).
+    #[default]
+    F64,
+    /// Single precision, for cores with a single-precision FPU only (Cortex-M4F, M33).
+    F32,
+}
+
 /// A floating-point scalar the controller can compute in (`f64` or `f32`).
 pub trait Real:
     Lane<Scalar = Self>
@@ -152,7 +164,7 @@ impl Real for f32 {
 pub type Sum<T> = <<T as Lane>::Scalar as Real>::Sum<T>;
 
 /// What a [`Sum`] does: start, read, add, and add only in some lanes (anti-windup).
-pub trait Accumulator<T: Lane>: Copy + Default + PartialEq + Debug {
+pub trait Accumulator<T: Lane>: Copy + Default + PartialEq + Debug + Send + Sync {
     /// A sum starting at `value`.
     fn new(value: T) -> Self;
     /// The sum (for a compensated sum rounded to the scalar; the error carried is below half

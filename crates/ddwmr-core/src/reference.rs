@@ -190,7 +190,7 @@ impl<R: Real> TickReference<R> {
 
 /// The reference robot as a controller-side task runs it: the pose, the heading's sine and
 /// cosine and the velocities at the current tick, advanced once per tick.
-pub trait TaskReference<R: Real>: Copy + Debug + PartialEq {
+pub trait TaskReference<R: Real>: Copy + Debug + PartialEq + Send + Sync {
     /// At tick 0 (at the origin), following `traj` with base step `dt` (s, positive; every
     /// segment at least one tick long).
     fn start(traj: &Trajectory, dt: f64) -> Self;
@@ -310,7 +310,7 @@ pub trait Precision: Real {
     /// What a [`Simulation`](crate::Simulation) keeps for its controller besides the `f64`
     /// reference robot the plant carries for the records and metrics: nothing in `f64` (that
     /// one is the controller's too), a [`TickReference`] in `f32`.
-    type SimReference: Copy + Debug + PartialEq;
+    type SimReference: Copy + Debug + PartialEq + Send + Sync;
 
     /// The simulation's controller-side reference at tick 0.
     fn sim_reference(traj: &Trajectory, dt: f64) -> Self::SimReference;

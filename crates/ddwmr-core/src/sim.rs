@@ -14,6 +14,7 @@ use crate::control::{Controller, ControllerConfig, ControllerKind, Measurement};
 use crate::error::{ConfigError, Result};
 use crate::plant::{Plant, PlantModel, PowerStage};
 use crate::pose::Pose;
+use crate::real::Scalar;
 use crate::reference::Precision;
 use crate::scenario::{Quantity, Scenario, Schedule};
 use crate::trajectory::ReferenceRobot;
@@ -346,5 +347,100 @@ impl<R: Precision> Simulation<R> {
     /// The controller.
     pub fn controller(&self) -> &Controller<R> {
         &self.ctrl
+    }
+}
+
+/// A [`Simulation`] of either precision, chosen at run time ([`Scalar`]), for the front ends
+/// that take the precision as a value. Each method is the variant's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+// The variants differ by the controller's size (both are tens of KB); there is no heap to box in.
+#[allow(clippy::large_enum_variant)]
+pub enum AnySimulation {
+    /// The `f64` controller.
+    F64(Simulation),
+    /// The `f32` controller and reference robot.
+    F32(Simulation<f32>),
+}
+
+macro_rules! either {
+    ($self:expr, $s:ident => $e:expr) => {
+        match $self {
+            AnySimulation::F64($s) => $e,
+            AnySimulation::F32($s) => $e,
+        }
+    };
+}
+
+impl AnySimulation {
+    /// [`Simulation::with_precision`] in precision `scalar`.
+    pub fn new(cfg: SimConfig, scenario: &Scenario, scalar: Scalar) -> Result<Self> {
+        Ok(match scalar {
+            Scalar::F64 => Self::F64(Simulation::new(cfg, scenario)?),
+            Scalar::F32 => Self::F32(Simulation::with_precision(cfg, scenario)?),
+        })
+    }
+
+    /// The controller's precision.
+    pub fn precision(&self) -> Scalar {
+        match self {
+            Self::F64(_) => Scalar::F64,
+            Self::F32(_) => Scalar::F32,
+        }
+    }
+
+    /// [`Simulation::step`].
+    #[inline]
+    pub fn step(&mut self) -> Record {
+        either!(self, s => s.step())
+    }
+
+    /// [`Simulation::reset`].
+    pub fn reset(&mut self) {
+        either!(self, s => s.reset())
+    }
+
+    /// [`Simulation::fault_tick`].
+    pub fn fault_tick(&self) -> Option<u64> {
+        either!(self, s => s.fault_tick())
+    }
+
+    /// Times the controller latched its fault since construction.
+    pub fn fault_count(&self) -> u32 {
+        either!(self, s => s.controller().fault_count())
+    }
+
+    /// [`Simulation::tick`].
+    pub fn tick(&self) -> u64 {
+        either!(self, s => s.tick())
+    }
+
+    /// [`Simulation::time`], s.
+    pub fn time(&self) -> f64 {
+        either!(self, s => s.time())
+    }
+
+    /// [`Simulation::dt`], s.
+    pub fn dt(&self) -> f64 {
+        either!(self, s => s.dt())
+    }
+
+    /// [`Simulation::ticks_for`].
+    pub fn ticks_for(&self, seconds: f64) -> u64 {
+        either!(self, s => s.ticks_for(seconds))
+    }
+
+    /// [`Simulation::config`].
+    pub fn config(&self) -> &SimConfig {
+        either!(self, s => s.config())
+    }
+
+    /// [`Simulation::scenario`].
+    pub fn scenario(&self) -> &Scenario {
+        either!(self, s => s.scenario())
+    }
+
+    /// [`Simulation::plant`].
+    pub fn plant(&self) -> &Plant {
+        either!(self, s => s.plant())
     }
 }

@@ -105,7 +105,7 @@ impl<R: Real> Neg for PerWheel<R> {
 /// What the per-wheel laws are written over: a [`Real`] for one wheel (and their unit tests),
 /// [`PerWheel`] for both at once in the stepper. Each lane computes exactly what its scalar does.
 pub trait Lane:
-    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Neg<Output = Self>
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Neg<Output = Self> + Send + Sync
 {
     /// The scalar of each lane.
     type Scalar: Real;

@@ -120,6 +120,14 @@
 // `omega_ref_dot`: ω̇* analytic (eq. 5 differentiated).
 #define DDWMR_OMEGA_REF_DOT_ANALYTIC 1
 
+// `precision`: the controller computes in double precision (the default).
+#define DDWMR_PRECISION_F64 0
+
+// `precision`: the controller and its reference robot compute in single precision, for cores
+// whose FPU is single precision only (Cortex-M4F, M33); the measurement and the output stay
+// `double` (rounded in, widened out).
+#define DDWMR_PRECISION_F32 1
+
 // Capacity of `DdwmrControllerConfig::segments`.
 #define DDWMR_MAX_SEGMENTS 32
 
@@ -298,6 +306,9 @@ typedef struct DdwmrControllerConfig {
   uint32_t segment_count;
   // The trajectory: contiguous segments (default: the paper's Table 1, 16.8 s).
   struct DdwmrSegment segments[DDWMR_MAX_SEGMENTS];
+  // `DDWMR_PRECISION_F64` (the default) or `DDWMR_PRECISION_F32` (appended after version 1:
+  // a caller compiled against version 1 gets double precision).
+  uint32_t precision;
 } DdwmrControllerConfig;
 
 // Storage for one controller, provided by the caller (static, stack or inside their own

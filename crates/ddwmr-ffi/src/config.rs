@@ -5,7 +5,7 @@ use core::mem::size_of;
 use ddwmr_core::params::{AverageGains, Buck, DerivativeConfig, Motor, OmegaRefDot, Params, Robot};
 use ddwmr_core::params::{SwitchedGains, UpperGains};
 use ddwmr_core::trajectory::{Segment, Trajectory, MAX_SEGMENTS};
-use ddwmr_core::{ControllerConfig, ControllerKind, RateGroups, Watchdog};
+use ddwmr_core::{ControllerConfig, ControllerKind, RateGroups, Scalar, Watchdog};
 
 use crate::{DdwmrError, DDWMR_ERR_BAD_ENUM, DDWMR_ERR_STRUCT_SIZE, DDWMR_ERR_TOO_MANY};
 
@@ -18,6 +18,13 @@ pub const DDWMR_AVERAGE: u32 = 1;
 pub const DDWMR_OMEGA_REF_DOT_DIRTY: u32 = 0;
 /// `omega_ref_dot`: ω̇* analytic (eq. 5 differentiated).
 pub const DDWMR_OMEGA_REF_DOT_ANALYTIC: u32 = 1;
+
+/// `precision`: the controller computes in double precision (the default).
+pub const DDWMR_PRECISION_F64: u32 = 0;
+/// `precision`: the controller and its reference robot compute in single precision, for cores
+/// whose FPU is single precision only (Cortex-M4F, M33); the measurement and the output stay
+/// `double` (rounded in, widened out).
+pub const DDWMR_PRECISION_F32: u32 = 1;
 
 /// Capacity of `DdwmrControllerConfig::segments`.
 pub const DDWMR_MAX_SEGMENTS: usize = 32;
@@ -171,6 +178,9 @@ pub struct DdwmrControllerConfig {
     pub segment_count: u32,
     /// The trajectory: contiguous segments (default: the paper's Table 1, 16.8 s).
     pub segments: [DdwmrSegment; DDWMR_MAX_SEGMENTS],
+    /// `DDWMR_PRECISION_F64` (the default) or `DDWMR_PRECISION_F32` (appended after version 1:
+    /// a caller compiled against version 1 gets double precision).
+    pub precision: u32,
 }
 
 /// Smallest `struct_size` accepted: where version 1 ends (its last field, `segments`). Fields
@@ -276,6 +286,16 @@ impl DdwmrControllerConfig {
             watchdog_timeout_s: 5e-3,
             segment_count: traj.segments().len() as u32,
             segments,
+            precision: DDWMR_PRECISION_F64,
+        }
+    }
+
+    /// The controller's precision (`precision`).
+    pub(crate) fn scalar(&self) -> Result<Scalar, DdwmrError> {
+        match self.precision {
+            DDWMR_PRECISION_F64 => Ok(Scalar::F64),
+            DDWMR_PRECISION_F32 => Ok(Scalar::F32),
+            other => Err(DdwmrError::api(DDWMR_ERR_BAD_ENUM, "precision", f64::from(other))),
         }
     }
 
@@ -412,7 +432,24 @@ mod tests {
     #[test]
     fn default_config_is_the_paper_s_and_converts_losslessly() {
         let c = DdwmrControllerConfig::paper(DDWMR_AVERAGE);
-        assert_eq!(c.struct_size as usize, CONTROLLER_CONFIG_V1);
+        assert_eq!(c.struct_size as usize, size_of::<DdwmrControllerConfig>());
+        assert!(CONTROLLER_CONFIG_V1 < size_of::<DdwmrControllerConfig>());
+        assert!(matches!(c.scalar(), Ok(Scalar::F64)));
+        // A version-1 caller's struct ends before `precision`: double precision whatever follows.
+        let v1 = DdwmrControllerConfig {
+            struct_size: CONTROLLER_CONFIG_V1 as u32,
+            precision: DDWMR_PRECISION_F32,
+            ..c
+        };
+        // SAFETY: `v1` is readable for its whole size.
+        let read =
+            unsafe { read_sized(&v1, DdwmrControllerConfig::paper(0), CONTROLLER_CONFIG_V1) }.ok().unwrap();
+        assert!(matches!(read.scalar(), Ok(Scalar::F64)));
+        let f32_cfg = DdwmrControllerConfig { precision: DDWMR_PRECISION_F32, ..c };
+        assert!(matches!(f32_cfg.scalar(), Ok(Scalar::F32)));
+        let bad = DdwmrControllerConfig { precision: 2, ..c };
+        let e = bad.scalar().unwrap_err();
+        assert_eq!((e.status, e.value), (DDWMR_ERR_BAD_ENUM, 2.0));
         let (cc, traj, wd) = c.core_config().unwrap();
         let mut paper = ControllerConfig { kind: ControllerKind::Average, ..ControllerConfig::default() };
         // b and J are derived again when the controller validates; compare what C sets.

@@ -4,9 +4,11 @@
 use core::mem::{align_of, size_of};
 
 use ddwmr_core::pose::Trig;
+use ddwmr_core::reference::Precision;
 use ddwmr_core::runtime::task::Outcome;
 use ddwmr_core::{
-    Actuators, Command, ControlTask, ControllerConfig, Measurement, Pose, SafeCause, Sensors, Watchdog,
+    Actuators, Command, ControlTask, ControllerConfig, Measurement, Pose, SafeCause, Scalar, Sensors,
+    Watchdog,
 };
 
 use crate::config::{controller_config_v1, read_sized, DdwmrControllerConfig};
@@ -148,9 +150,17 @@ impl Actuators for Slot {
     }
 }
 
+/// The task in the precision the configuration chose.
+// The variants differ by the controller's size; the caller's storage holds the larger one.
+#[allow(clippy::large_enum_variant)]
+enum Task {
+    Double(ControlTask<Slot>),
+    Single(ControlTask<Slot, f32>),
+}
+
 struct Inner {
     magic: u64,
-    task: ControlTask<Slot>,
+    task: Task,
     /// Base period, ns (the watchdog's clock advances by it per step).
     period_ns: u64,
 }
@@ -200,10 +210,14 @@ pub unsafe extern "C" fn ddwmr_controller_init(
     }
     // SAFETY: `cfg` is a valid config of `struct_size` bytes (the caller's contract).
     let built = unsafe { read_sized(cfg, DdwmrControllerConfig::paper(0), controller_config_v1()) }
-        .and_then(|c| c.core_config())
-        .and_then(|(cc, traj, wd): (ControllerConfig, _, Watchdog)| {
+        .and_then(|c| Ok((c.core_config()?, c.scalar()?)))
+        .and_then(|((cc, traj, wd), scalar): ((ControllerConfig, _, Watchdog), Scalar)| {
             let slot = Slot { m: None, trig: None, cmd: Command::SAFE };
-            let task = ControlTask::new(&cc, &traj, wd, slot).map_err(|e| DdwmrError::from_config(&e))?;
+            let err = |e: ddwmr_core::ConfigError| DdwmrError::from_config(&e);
+            let task = match scalar {
+                Scalar::F64 => Task::Double(ControlTask::new(&cc, &traj, wd, slot).map_err(err)?),
+                Scalar::F32 => Task::Single(ControlTask::with_precision(&cc, &traj, wd, slot).map_err(err)?),
+            };
             // Rates up to 1 GHz: the period stays ≥ 1 ns (rate_hz is validated positive).
             let period_ns = libm::round(1e9 / cc.rate_hz).max(1.0) as u64;
             Ok(Inner { magic: MAGIC_CONTROLLER, task, period_ns })
@@ -249,20 +263,36 @@ pub unsafe extern "C" fn ddwmr_controller_step(
         ),
         _ => (None, None),
     };
-    let now_ns = inner.task.tick().wrapping_mul(inner.period_ns);
-    let task = &mut inner.task;
+    let o = match &mut inner.task {
+        Task::Double(t) => step(t, inner.period_ns, meas, trig),
+        Task::Single(t) => step(t, inner.period_ns, meas, trig),
+    };
+    // SAFETY: `out` is valid for writes (checked non-NULL; the caller's contract).
+    unsafe { out.write(o) };
+    DDWMR_OK
+}
+
+/// One tick of `task` on this measurement.
+#[inline]
+fn step<R: Precision>(
+    task: &mut ControlTask<Slot, R>,
+    period_ns: u64,
+    meas: Option<Measurement>,
+    trig: Option<Trig>,
+) -> DdwmrOutput {
+    let now_ns = task.tick().wrapping_mul(period_ns);
     let io = task.io_mut();
     io.m = meas;
     io.trig = trig;
     let outcome = task.step(now_ns);
-    // SAFETY: `out` is valid for writes (checked non-NULL; the caller's contract).
-    unsafe { out.write(output(task, outcome)) };
-    DDWMR_OK
+    output(task, outcome)
 }
 
-fn output(task: &ControlTask<Slot>, outcome: Outcome) -> DdwmrOutput {
+/// The output of the tick just run (the signals widened to `double`).
+fn output<R: Precision>(task: &ControlTask<Slot, R>, outcome: Outcome) -> DdwmrOutput {
     let l = task.last();
-    let s = &l.signals;
+    let s = &l.signals.to_f64();
+    let pose_ref = l.pose_ref.cast::<f64>();
     let cause = match task.safe_cause() {
         None => DDWMR_SAFE_NONE,
         Some(SafeCause::Watchdog) => DDWMR_SAFE_WATCHDOG,
@@ -284,9 +314,9 @@ fn output(task: &ControlTask<Slot>, outcome: Outcome) -> DdwmrOutput {
         fault: u32::from(s.fault || task.safe_cause().is_some()),
         fault_count: task.controller().fault_count(),
         held: u32::try_from(task.held()).unwrap_or(u32::MAX),
-        x_ref: l.pose_ref.x,
-        y_ref: l.pose_ref.y,
-        phi_ref: l.pose_ref.phi,
+        x_ref: pose_ref.x,
+        y_ref: pose_ref.y,
+        phi_ref: pose_ref.phi,
         e: s.e,
         omega_ref: s.omega_ref,
         omega_ref_dot: s.omega_ref_dot,
@@ -305,8 +335,16 @@ pub unsafe extern "C" fn ddwmr_controller_reset(c: *mut DdwmrController) -> i32 
     // SAFETY: the caller's contract.
     match unsafe { inner(c) } {
         Ok(i) => {
-            i.task.reset();
-            i.task.io_mut().cmd = Command::SAFE;
+            match &mut i.task {
+                Task::Double(t) => {
+                    t.reset();
+                    t.io_mut().cmd = Command::SAFE;
+                }
+                Task::Single(t) => {
+                    t.reset();
+                    t.io_mut().cmd = Command::SAFE;
+                }
+            }
             DDWMR_OK
         }
         Err(s) => s,
@@ -323,7 +361,10 @@ pub unsafe extern "C" fn ddwmr_controller_enter_safe_state(c: *mut DdwmrControll
     // SAFETY: the caller's contract.
     match unsafe { inner(c) } {
         Ok(i) => {
-            i.task.enter_safe_state();
+            match &mut i.task {
+                Task::Double(t) => t.enter_safe_state(),
+                Task::Single(t) => t.enter_safe_state(),
+            }
             DDWMR_OK
         }
         Err(s) => s,

@@ -7,9 +7,13 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyModule, PyTuple};
 
+use ddwmr_core::reference::Precision;
 use ddwmr_core::runtime::pacing::HYBRID_BELOW_PERIOD_NS;
-use ddwmr_core::{ControllerKind, ExecutorConfig, Histogram, OverrunPolicy, RateGroups, SafeCause};
-use ddwmr_rt::{Grant, Pacer, RtOptions, RunConfig, RunError, Status, BINS, MAX_SECONDS};
+use ddwmr_core::{
+    ControllerKind, ExecutorConfig, Histogram, Named, OverrunPolicy, RateGroups, SafeCause, Scalar, Scenario,
+    SimConfig,
+};
+use ddwmr_rt::{Grant, Pacer, Report, RtOptions, RunConfig, RunError, Status, BINS, MAX_SECONDS};
 
 use ddwmr_core::{ConfigError as CoreError, Reason};
 
@@ -98,7 +102,7 @@ pub(crate) fn realtime_run<'py>(
         .cast::<Simulation>()
         .map_err(|_| type_err("simulation", "a ddwmr.Simulation", simulation))?;
     let sim = sim.try_borrow().map_err(|_| crate::simulation::in_use())?;
-    let (mut cfg, scenario) = (*sim.sim.config(), *sim.sim.scenario());
+    let (mut cfg, scenario, scalar) = (*sim.sim.config(), *sim.sim.scenario(), sim.sim.precision());
     drop(sim);
     let (rate_hz, seconds) = (real(rate_hz, "rate_hz")?, real(seconds, "seconds")?);
     // `parse` also takes the spellings "catchup" and "catch_up"; an unknown name is reported
@@ -140,11 +144,10 @@ pub(crate) fn realtime_run<'py>(
         }
         cfg.controller.rate_hz = rate_hz;
     }
-    let mut task = ddwmr_rt::simulated_loop(&cfg, &scenario, watchdog_s).map_err(config_err)?;
-    // Both kinds of RunError (a setting, a CPU that cannot be pinned) are ConfigErrors here;
-    // the message is made in the closure so that the large error value stays there.
-    let report = detached(py, || ddwmr_rt::run(&rc, &mut task).map_err(|e: RunError| pin_or_config(&e)))?;
-    let report = report.map_err(|(e, message)| crate::errors::config_err_with_message(e, message))?;
+    let (report, end) = match scalar {
+        Scalar::F64 => run_loop::<f64>(py, &rc, &cfg, &scenario, watchdog_s)?,
+        Scalar::F32 => run_loop::<f32>(py, &rc, &cfg, &scenario, watchdog_s)?,
+    };
 
     let c = &report.counters;
     let d = PyDict::new(py);
@@ -242,20 +245,19 @@ pub(crate) fn realtime_run<'py>(
     d.set_item("warnings", warnings)?;
 
     let l = PyDict::new(py);
-    let last = task.last();
     let kind = match cfg.controller.kind {
         ControllerKind::Switched => "switched",
         ControllerKind::Average => "average",
     };
     l.set_item("controller", kind)?;
-    l.set_item("sim_ticks", task.io().tick())?;
-    l.set_item("sim_time_s", task.io().time())?;
-    let (dx, dy) = (last.pose_ref.x - last.measurement.pose.x, last.pose_ref.y - last.measurement.pose.y);
-    l.set_item("pos_err_end_m", dx.hypot(dy))?;
-    l.set_item("controller_faults", task.controller().fault_count())?;
-    l.set_item("watchdog_trips", task.watchdog().trips())?;
-    l.set_item("held_ticks", task.held())?;
-    let cause = task.safe_cause().map(|c| match c {
+    l.set_item("precision", scalar.name())?;
+    l.set_item("sim_ticks", end.sim_ticks)?;
+    l.set_item("sim_time_s", end.sim_time_s)?;
+    l.set_item("pos_err_end_m", end.pos_err_end_m)?;
+    l.set_item("controller_faults", end.controller_faults)?;
+    l.set_item("watchdog_trips", end.watchdog_trips)?;
+    l.set_item("held_ticks", end.held_ticks)?;
+    let cause = end.safe_cause.map(|c| match c {
         SafeCause::Watchdog => "watchdog",
         SafeCause::Controller => "controller",
         SafeCause::External => "fault-policy",
@@ -263,4 +265,44 @@ pub(crate) fn realtime_run<'py>(
     l.set_item("safe_cause", cause)?;
     d.set_item("loop", l)?;
     Ok(d)
+}
+
+/// The loop's state after a real-time run, in `f64` whatever the controller's precision.
+struct LoopEnd {
+    sim_ticks: u64,
+    sim_time_s: f64,
+    pos_err_end_m: f64,
+    controller_faults: u32,
+    watchdog_trips: u32,
+    held_ticks: u64,
+    safe_cause: Option<SafeCause>,
+}
+
+/// Builds the simulated loop with the controller in precision `R` and runs it (GIL released).
+fn run_loop<R: Precision>(
+    py: Python<'_>,
+    rc: &RunConfig,
+    cfg: &SimConfig,
+    scenario: &Scenario,
+    watchdog_s: f64,
+) -> PyResult<(Report, LoopEnd)> {
+    let mut task =
+        ddwmr_rt::simulated_loop_with_precision::<R>(cfg, scenario, watchdog_s).map_err(config_err)?;
+    // Both kinds of RunError (a setting, a CPU that cannot be pinned) are ConfigErrors here;
+    // the message is made in the closure so that the large error value stays there.
+    let report = detached(py, || ddwmr_rt::run(rc, &mut task).map_err(|e: RunError| pin_or_config(&e)))?;
+    let report = report.map_err(|(e, message)| crate::errors::config_err_with_message(e, message))?;
+    let last = task.last();
+    let pose_ref = last.pose_ref.cast::<f64>();
+    let (dx, dy) = (pose_ref.x - last.measurement.pose.x, pose_ref.y - last.measurement.pose.y);
+    let end = LoopEnd {
+        sim_ticks: task.io().tick(),
+        sim_time_s: task.io().time(),
+        pos_err_end_m: dx.hypot(dy),
+        controller_faults: task.controller().fault_count(),
+        watchdog_trips: task.watchdog().trips(),
+        held_ticks: task.held(),
+        safe_cause: task.safe_cause(),
+    };
+    Ok((report, end))
 }

@@ -7,7 +7,9 @@ use pyo3::types::{PyDict, PyString};
 
 use ddwmr_core as core_;
 use ddwmr_core::trace::{self, Selection};
-use ddwmr_core::{ControllerKind, MetricsAccumulator, RateGroups, Reason, RecordHash, SimConfig};
+use ddwmr_core::{
+    ControllerKind, MetricsAccumulator, Named, RateGroups, Reason, RecordHash, Scalar, SimConfig,
+};
 
 use crate::conversions::{
     array_error, average_from, count, params_from, plant_model, pose_from, real, real_opt, reals,
@@ -87,7 +89,7 @@ const CHUNK_STEPS: u64 = 50_000;
 /// The closed loop (see `ddwmr.Simulation` for the documented Python signature).
 #[pyclass(module = "ddwmr._ddwmr", subclass)]
 pub(crate) struct Simulation {
-    pub(crate) sim: core_::Simulation,
+    pub(crate) sim: core_::AnySimulation,
     acc: MetricsAccumulator,
     metrics_from: f64,
 }
@@ -95,7 +97,7 @@ pub(crate) struct Simulation {
 #[pymethods]
 impl Simulation {
     #[new]
-    #[pyo3(signature = (controller, scenario, params, gains, plant, rate_hz, initial_pose, truth=None, td=None, omega_ref_dot="dirty", rates_hz=None, metrics_from=None, power_stage=None))]
+    #[pyo3(signature = (controller, scenario, params, gains, plant, rate_hz, initial_pose, truth=None, td=None, omega_ref_dot="dirty", rates_hz=None, metrics_from=None, power_stage=None, precision="f64"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         controller: &str,
@@ -111,8 +113,10 @@ impl Simulation {
         rates_hz: Option<&Bound<'_, PyAny>>,
         metrics_from: Option<&Bound<'_, PyAny>>,
         power_stage: Option<&Bound<'_, PyAny>>,
+        precision: &str,
     ) -> PyResult<Self> {
         let py = scenario.py();
+        let scalar: Scalar = parse_name(py, precision)?;
         let rate_hz = real(rate_hz, "rate_hz")?;
         let mut sc_cfg = SimConfig::default();
         let c = &mut sc_cfg.controller;
@@ -141,7 +145,7 @@ impl Simulation {
         let metrics_from = real_opt(metrics_from, "metrics_from")?.unwrap_or(2.0);
         let acc = MetricsAccumulator::window(metrics_from).map_err(config_err)?;
         let sc = scenario_from(scenario)?;
-        let sim = core_::Simulation::new(sc_cfg, &sc).map_err(config_err)?;
+        let sim = core_::AnySimulation::new(sc_cfg, &sc, scalar).map_err(config_err)?;
         Ok(Self { sim, acc, metrics_from })
     }
 
@@ -236,7 +240,13 @@ impl Simulation {
     /// Times the safe state was entered.
     #[getter]
     fn fault_count(&self) -> u32 {
-        self.sim.controller().fault_count()
+        self.sim.fault_count()
+    }
+
+    /// The controller's scalar: "f64" or "f32".
+    #[getter]
+    fn precision(&self) -> &'static str {
+        self.sim.precision().name()
     }
 
     /// The tick at which the safe state latched since construction or reset, or None.

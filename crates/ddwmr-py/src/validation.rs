@@ -131,7 +131,7 @@ pub(crate) fn builtin_events(
 /// The option names every front end accepts, from the core (`BUILTIN_SCENARIOS`,
 /// `CONTROLLERS`, `PLANTS`, `OMEGA_REF_DOT`, `QUANTITIES`, `CONVERTERS`) and the stable
 /// identifiers of `ConfigError.reason` (`REASONS`).
-pub(crate) fn names() -> [(&'static str, &'static [&'static str]); 8] {
+pub(crate) fn names() -> [(&'static str, &'static [&'static str]); 9] {
     [
         ("BUILTIN_SCENARIOS", &core_::scenario::BUILTIN),
         ("CONTROLLERS", ControllerKind::NAMES),
@@ -140,6 +140,7 @@ pub(crate) fn names() -> [(&'static str, &'static [&'static str]); 8] {
         ("QUANTITIES", Quantity::NAMES),
         ("CONVERTERS", Converter::NAMES),
         ("RECTIFIERS", ddwmr_core::Rectifier::NAMES),
+        ("PRECISIONS", ddwmr_core::Scalar::NAMES),
         ("REASONS", &Reason::IDS),
     ]
 }

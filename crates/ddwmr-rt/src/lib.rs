@@ -60,6 +60,7 @@ pub use ddwmr_core::runtime::pacing::{
 pub use interrupt::SigintGuard;
 pub use privileges::{BudgetWarning, FifoSwitch, Grant, RtGuard, RtOptions, RtStatus, RtThrottle, Warning};
 
+use ddwmr_core::reference::Precision;
 use ddwmr_core::{
     ConfigError, ControlTask, Counters, Executor, ExecutorConfig, OverrunPolicy, PlantIo, Reason, Scenario,
     SimConfig, Task, TickTimes, Watchdog,
@@ -326,6 +327,21 @@ pub fn simulated_loop(
     scenario: &Scenario,
     watchdog_s: f64,
 ) -> Result<ControlTask<PlantIo>, ConfigError> {
+    simulated_loop_with_precision(sim, scenario, watchdog_s)
+}
+
+/// [`simulated_loop`] with the controller and its reference robot in precision `R` (the plant
+/// stays `f64`).
+pub fn simulated_loop_with_precision<R: Precision>(
+    sim: &SimConfig,
+    scenario: &Scenario,
+    watchdog_s: f64,
+) -> Result<ControlTask<PlantIo, R>, ConfigError> {
     let io = PlantIo::new(sim, scenario)?;
-    ControlTask::new(&sim.controller, &scenario.trajectory, Watchdog::from_seconds(watchdog_s)?, io)
+    ControlTask::with_precision(
+        &sim.controller,
+        &scenario.trajectory,
+        Watchdog::from_seconds(watchdog_s)?,
+        io,
+    )
 }

@@ -3,6 +3,8 @@
  * and the simulated robot (DdwmrPlant) in static storage, the scenario's load/supply steps
  * applied from C, every tick's record hashed with the core's record hash. Each run must end on
  * the golden hash of the Rust Simulation (tests/golden/record_hashes.json): the same bits.
+ * A CONTROLLER written "switched:f32" or "average:f32" runs the single-precision controller
+ * (cc.precision = DDWMR_PRECISION_F32) against the golden file's runs_f32.
  * Then the API's error and safety paths are checked.
  *
  * Usage: closed_loop SCENARIO CONTROLLER TICKS HASH [SCENARIO CONTROLLER TICKS HASH ...]
@@ -49,11 +51,12 @@ static int scenario_events(const char *name, Event ev[3]) {
     return 3;
 }
 
-static void init_loop(uint32_t kind, int reserve_load) {
+static void init_loop(uint32_t kind, uint32_t precision, int reserve_load) {
     DdwmrControllerConfig cc;
     DdwmrPlantConfig pc;
     DdwmrError err;
     ddwmr_controller_config_default(&cc, kind);
+    cc.precision = precision;
     ddwmr_plant_config_default(&pc);
     if (reserve_load) {
         pc.reserve_count = 1;
@@ -95,11 +98,11 @@ static DdwmrOutput tick(DdwmrHash *h) {
     return o;
 }
 
-static uint64_t run(const char *scenario, uint32_t kind, uint64_t ticks) {
+static uint64_t run(const char *scenario, uint32_t kind, uint32_t precision, uint64_t ticks) {
     Event ev[3];
     int n = scenario_events(scenario, ev);
     CHECK(n >= 0, "unknown scenario %s", scenario);
-    init_loop(kind, n > 0 && ev[0].load);
+    init_loop(kind, precision, n > 0 && ev[0].load);
     const double rate = 50000.0;
     DdwmrHash h;
     ddwmr_hash_init(&h);
@@ -145,6 +148,11 @@ static void check_errors(void) {
     CHECK(s == DDWMR_ERR_NOT_CONTIGUOUS && err.index == 2, "gap: %s index %d", ddwmr_status_name(s), err.index);
 
     ddwmr_controller_config_default(&cc, DDWMR_SWITCHED);
+    cc.precision = 3;
+    s = ddwmr_controller_init(&ctrl, &cc, &err);
+    CHECK(s == DDWMR_ERR_BAD_ENUM && strcmp(err.param, "precision") == 0 && err.value == 3.0, "precision 3: %s", err.param);
+
+    ddwmr_controller_config_default(&cc, DDWMR_SWITCHED);
     cc.struct_size = 8;
     s = ddwmr_controller_init(&ctrl, &cc, &err);
     CHECK(s == DDWMR_ERR_STRUCT_SIZE && strcmp(err.param, "struct_size") == 0, "struct_size 8: %s", ddwmr_status_name(s));
@@ -168,7 +176,7 @@ static void check_errors(void) {
 /* Dropped samples hold the command, a long gap trips the watchdog, reset starts over. */
 static void check_safety(void) {
     DdwmrHash a, b;
-    init_loop(DDWMR_SWITCHED, 0);
+    init_loop(DDWMR_SWITCHED, DDWMR_PRECISION_F64, 0);
     ddwmr_hash_init(&a);
     for (int k = 0; k < 20000; k++) tick(&a);
 
@@ -189,7 +197,7 @@ static void check_safety(void) {
     ddwmr_plant_reset(&plant);
     ddwmr_hash_init(&a);
     for (int k = 0; k < 20000; k++) tick(&a);
-    init_loop(DDWMR_SWITCHED, 0);
+    init_loop(DDWMR_SWITCHED, DDWMR_PRECISION_F64, 0);
     ddwmr_hash_init(&b);
     for (int k = 0; k < 20000; k++) tick(&b);
     CHECK(ddwmr_hash_finish(&a) == ddwmr_hash_finish(&b), "reset = fresh");
@@ -212,9 +220,10 @@ int main(int argc, char **argv) {
         const char *scenario = argv[a], *controller = argv[a + 1];
         uint64_t ticks = strtoull(argv[a + 2], NULL, 10);
         uint64_t want = strtoull(argv[a + 3], NULL, 16);
-        uint32_t kind = strcmp(controller, "average") == 0 ? DDWMR_AVERAGE : DDWMR_SWITCHED;
-        uint64_t got = run(scenario, kind, ticks);
-        printf("c-api %-13s %-9s %7" PRIu64 " %016" PRIx64 " %s\n", scenario, controller, ticks, got,
+        uint32_t kind = strncmp(controller, "average", 7) == 0 ? DDWMR_AVERAGE : DDWMR_SWITCHED;
+        uint32_t precision = strstr(controller, ":f32") ? DDWMR_PRECISION_F32 : DDWMR_PRECISION_F64;
+        uint64_t got = run(scenario, kind, precision, ticks);
+        printf("c-api %-13s %-12s %7" PRIu64 " %016" PRIx64 " %s\n", scenario, controller, ticks, got,
                got == want ? "ok" : "MISMATCH");
         CHECK(got == want, "%s/%s: %016" PRIx64 " != golden %016" PRIx64, scenario, controller, got, want);
     }
