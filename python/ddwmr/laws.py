@@ -1,13 +1,15 @@
 """Each control level as a pure function, elementwise over numpy arrays (broadcast) or scalars.
 
 These call the core's own implementations (the ones the controller runs), so a property test
-on them tests the controller's equations. Equation numbers are the paper's.
+on them tests the controller's equations. Equation numbers are the paper's. ``precision="f32"``
+evaluates a law as the single-precision controller does (inputs and coefficients rounded to
+float32, the same generic law, the result widened back; docs/model.md §9).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -16,6 +18,7 @@ from . import _ddwmr
 from .config import Trajectory
 
 F64 = NDArray[np.float64]
+Precision = Literal["f64", "f32"]
 
 
 def _elementwise(fn: Callable[..., Any], arrays: tuple[ArrayLike, ...]) -> Any:
@@ -31,46 +34,46 @@ def _elementwise(fn: Callable[..., Any], arrays: tuple[ArrayLike, ...]) -> Any:
 
 def kinematic_errors(
     x: ArrayLike, y: ArrayLike, phi: ArrayLike, x_ref: ArrayLike, y_ref: ArrayLike, phi_ref: ArrayLike,
-    *, K2: float, K3: float,
+    *, K2: float, K3: float, precision: Precision = "f64",
 ) -> tuple[F64, F64, F64]:
     """Eq. 4 with α = 1/K3: (e1, e2, e3); e3 = phi_ref − phi (not wrapped)."""
     k2, k3 = K2, K3
     return _elementwise(  # type: ignore[no-any-return]
-        lambda *a: _ddwmr.law_kinematic_errors(a[:3], a[3:], k2, k3), (x, y, phi, x_ref, y_ref, phi_ref)
+        lambda *a: _ddwmr.law_kinematic_errors(a[:3], a[3:], k2, k3, precision), (x, y, phi, x_ref, y_ref, phi_ref)
     )
 
 
 def wheel_speed_refs(
     e1: ArrayLike, e2: ArrayLike, e3: ArrayLike, v_ref: ArrayLike, w_ref: ArrayLike,
-    *, K1: float, K2: float, K3: float, r: float, l: float,
+    *, K1: float, K2: float, K3: float, r: float, l: float, precision: Precision = "f64",
 ) -> tuple[F64, F64]:
     """Eq. 8–9: (ω_r*, ω_l*) in rad/s."""
     gains, robot = (K1, K2, K3), (r, l)
     return _elementwise(  # type: ignore[no-any-return]
-        lambda *a: _ddwmr.law_wheel_speed_refs(a[:3], a[3:], gains, robot), (e1, e2, e3, v_ref, w_ref)
+        lambda *a: _ddwmr.law_wheel_speed_refs(a[:3], a[3:], gains, robot, precision), (e1, e2, e3, v_ref, w_ref)
     )
 
 
 def flatness_voltage(
     omega: ArrayLike, omega_ref: ArrayLike, omega_ref_dot: ArrayLike, integral: ArrayLike,
-    *, tau: float, K: float, kp: float, ki: float,
+    *, tau: float, K: float, kp: float, ki: float, precision: Precision = "f64",
 ) -> F64:
     """Eq. 19 + 21: ϑ = (δ + ζω)/φ, δ = ω̇* − kp(ω − ω*) − ki·∫(ω − ω*); ζ = 1/τ, φ = K/τ.
     ``integral`` is ∫(ω − ω*) dt. Not clamped."""
     motor, gains = (tau, K), (kp, ki)
     return _elementwise(  # type: ignore[no-any-return]
-        lambda *a: _ddwmr.law_flatness_voltage(a, motor, gains), (omega, omega_ref, omega_ref_dot, integral)
+        lambda *a: _ddwmr.law_flatness_voltage(a, motor, gains, precision), (omega, omega_ref, omega_ref_dot, integral)
     )
 
 
 def switched_current_ref(
     v: ArrayLike, v_ref: ArrayLike, v_ref_dot: ArrayLike, integral: ArrayLike,
-    *, C: float, R: float, Kp: float, Ki: float,
+    *, C: float, R: float, Kp: float, Ki: float, precision: Precision = "f64",
 ) -> F64:
     """Eq. 29–30: i* = C·v̇* + v*/R + Kp·e + Ki·∫e with e = v* − v; ``integral`` is ∫e dt."""
     converter, gains = (C, R), (Kp, Ki)
     return _elementwise(  # type: ignore[no-any-return]
-        lambda *a: _ddwmr.law_switched_current_ref(a, converter, gains), (v, v_ref, v_ref_dot, integral)
+        lambda *a: _ddwmr.law_switched_current_ref(a, converter, gains, precision), (v, v_ref, v_ref_dot, integral)
     )
 
 
@@ -82,13 +85,15 @@ def switched_u(i: ArrayLike, i_star: ArrayLike) -> F64:
 def average_duty(
     v: ArrayLike, v_dot: ArrayLike, v_ref: ArrayLike, v_ref_dot: ArrayLike, v_ref_ddot: ArrayLike,
     integral: ArrayLike, *, L: float, C: float, R: float, E: float, beta2: float, beta1: float, beta0: float,
+    precision: Precision = "f64",
 ) -> F64:
     """Eq. 43: u_av = (LC/E)η + (L/(RE))v̇ + v/E, η = v̈* − β2(v̇ − v̇*) − β1(v − v*) − β0∫(v − v*).
     ``integral`` is ∫(v − v*) dt. Not clamped."""
     converter = (L, C, R, E)
     betas = (beta2, beta1, beta0)
     return _elementwise(  # type: ignore[no-any-return]
-        lambda *a: _ddwmr.law_average_duty(a, converter, betas), (v, v_dot, v_ref, v_ref_dot, v_ref_ddot, integral)
+        lambda *a: _ddwmr.law_average_duty(a, converter, betas, precision),
+        (v, v_dot, v_ref, v_ref_dot, v_ref_ddot, integral),
     )
 
 

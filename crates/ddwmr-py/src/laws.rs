@@ -9,11 +9,13 @@ use pyo3::types::PyTuple;
 use ddwmr_core as core_;
 use ddwmr_core::control::{average, flatness, kinematic, switched, PiGains, Tracking};
 use ddwmr_core::error::finite;
+use ddwmr_core::pose::Trig;
+use ddwmr_core::real::Real;
 use ddwmr_core::trajectory::RefSample;
-use ddwmr_core::{AverageGains, Pose, Reason, Robot, SwitchedGains, UpperGains};
+use ddwmr_core::{AverageGains, Pose, Reason, Robot, Scalar, SwitchedGains, UpperGains};
 
 use crate::conversions::{real, reals, trajectory_from};
-use crate::errors::config_err;
+use crate::errors::{config_err, parse_name};
 use crate::simulation::columns;
 
 pub(crate) fn slices<'a, const N: usize>(
@@ -55,6 +57,22 @@ fn map_n<'py, const N: usize, const M: usize>(
     PyTuple::new(py, cols.into_iter().map(|c| PyArray1::from_vec(py, c)))
 }
 
+/// The scalar a law is evaluated in: "f64" (the default) or "f32", whose inputs and
+/// coefficients are rounded to `f32`, evaluated by the same generic law the `f32` controller
+/// runs, and the result widened back (exactly).
+fn scalar(py: Python<'_>, precision: &str) -> PyResult<Scalar> {
+    parse_name(py, precision)
+}
+
+/// `f` of the inputs rounded to `R`, widened back.
+#[inline]
+fn in_precision<R: Real, const N: usize, const M: usize>(
+    x: [f64; N],
+    f: impl Fn([R; N]) -> [R; M],
+) -> [f64; M] {
+    f(x.map(R::from_f64)).map(R::to_f64)
+}
+
 /// Arrays of one law's signals (equal lengths), grouped as the core's input structs group them.
 type Arrays2<'py> = (PyReadonlyArray1<'py, f64>, PyReadonlyArray1<'py, f64>);
 type Arrays3<'py> = (PyReadonlyArray1<'py, f64>, PyReadonlyArray1<'py, f64>, PyReadonlyArray1<'py, f64>);
@@ -75,7 +93,7 @@ type Arrays6<'py> = (
 
 /// Eq. 4 over arrays: `pose` = (x, y, φ), `reference` = (x*, y*, φ*); α = 1/K3.
 #[pyfunction]
-#[pyo3(signature = (pose, reference, K2, K3))]
+#[pyo3(signature = (pose, reference, K2, K3, precision="f64"))]
 #[allow(non_snake_case)]
 pub(crate) fn law_kinematic_errors<'py>(
     py: Python<'py>,
@@ -83,25 +101,35 @@ pub(crate) fn law_kinematic_errors<'py>(
     reference: Arrays3<'py>,
     K2: &Bound<'py, PyAny>,
     K3: &Bound<'py, PyAny>,
+    precision: &str,
 ) -> PyResult<Bound<'py, PyTuple>> {
     let (K2, K3) = (real(K2, "K2")?, real(K3, "K3")?);
     let (x, y, phi) = pose;
     let (x_ref, y_ref, phi_ref) = reference;
-    map_n(py, [x, y, phi, x_ref, y_ref, phi_ref], |[x, y, p, xr, yr, pr]| {
-        kinematic::errors(&Pose::new(x, y, p), &Pose::new(xr, yr, pr), K2, 1.0 / K3)
-    })
+    let arrays = [x, y, phi, x_ref, y_ref, phi_ref];
+    fn law<R: Real>([x, y, p, xr, yr, pr, k2, alpha]: [R; 8]) -> [R; 3] {
+        kinematic::errors(&Pose::new(x, y, p), &Pose::new(xr, yr, pr), k2, alpha)
+    }
+    let alpha = 1.0 / K3;
+    match scalar(py, precision)? {
+        Scalar::F64 => map_n(py, arrays, |[a, b, c, d, e, f]| law([a, b, c, d, e, f, K2, alpha])),
+        Scalar::F32 => map_n(py, arrays, |[a, b, c, d, e, f]| {
+            in_precision::<f32, 8, 3>([a, b, c, d, e, f, K2, alpha], law)
+        }),
+    }
 }
 
 /// Eq. 8–9 over arrays: `e` = (e1, e2, e3), `reference` = (v_ref, ω_ref), `gains` = (K1, K2,
 /// K3), `robot` = (r, l).
 #[pyfunction]
-#[pyo3(signature = (e, reference, gains, robot))]
+#[pyo3(signature = (e, reference, gains, robot, precision="f64"))]
 pub(crate) fn law_wheel_speed_refs<'py>(
     py: Python<'py>,
     e: Arrays3<'py>,
     reference: Arrays2<'py>,
     gains: &Bound<'py, PyAny>,
     robot: &Bound<'py, PyAny>,
+    precision: &str,
 ) -> PyResult<Bound<'py, PyTuple>> {
     let (e1, e2, e3) = e;
     let (v_ref, w_ref) = reference;
@@ -109,49 +137,87 @@ pub(crate) fn law_wheel_speed_refs<'py>(
     let gains = kinematic::KinematicGains::new(k1, k2, k3);
     let [r, l] = reals(robot, "robot", ["r", "l"], None)?;
     let robot = Robot { r, l };
-    map_n(py, [e1, e2, e3, v_ref, w_ref], |[a, b, c, v, w]| {
-        let refs = RefSample { v, w, v_dot: 0.0, w_dot: 0.0 };
-        kinematic::wheel_speed_refs([a, b, c], refs, gains, &robot)
-    })
+    let arrays = [e1, e2, e3, v_ref, w_ref];
+    match scalar(py, precision)? {
+        Scalar::F64 => map_n(py, arrays, |[a, b, c, v, w]| {
+            let refs = RefSample { v, w, v_dot: 0.0, w_dot: 0.0 };
+            kinematic::wheel_speed_refs([a, b, c], refs, gains, &robot)
+        }),
+        Scalar::F32 => {
+            let (g, geo) = (gains.cast::<f32>(), kinematic::Geometry::of(&robot).cast::<f32>());
+            map_n(py, arrays, |x| {
+                in_precision::<f32, 5, 2>(x, |[a, b, c, v, w]| {
+                    let refs = RefSample { v, w, v_dot: 0.0, w_dot: 0.0 };
+                    kinematic::wheel_speed_refs_with([a, b, c], Trig::of(c), refs, g, geo)
+                })
+            })
+        }
+    }
 }
 
 /// Eq. 19 + 21 over arrays: `speed` = (ω, ω*, ω̇*, ∫(ω − ω*)), `motor` = (τ, K), `gains` =
 /// (k_p, k_i).
 #[pyfunction]
-#[pyo3(signature = (speed, motor, gains))]
+#[pyo3(signature = (speed, motor, gains, precision="f64"))]
 pub(crate) fn law_flatness_voltage<'py>(
     py: Python<'py>,
     speed: Arrays4<'py>,
     motor: &Bound<'py, PyAny>,
     gains: &Bound<'py, PyAny>,
+    precision: &str,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let [tau, k] = reals(motor, "motor", ["tau", "K"], None)?;
-    let motor = flatness::MotorCoef::new(tau, k);
+    let m = flatness::MotorCoef::new(tau, k);
     let [kp, ki] = reals(gains, "gains", ["kp", "ki"], None)?;
-    let gains = PiGains { kp, ki };
     let (a, b, c, d) = speed;
-    map1(py, [a, b, c, d], |[signal, reference, reference_dot, integral]| {
-        flatness::voltage(Tracking { signal, reference, reference_dot, integral }, motor, gains)
+    fn law<R: Real>([signal, reference, reference_dot, integral, zeta, inv_phi, kp, ki]: [R; 8]) -> [R; 1] {
+        let motor = flatness::MotorCoef { zeta, inv_phi };
+        [flatness::voltage(
+            Tracking { signal, reference, reference_dot, integral },
+            motor,
+            PiGains { kp, ki },
+        )]
+    }
+    let scalar = scalar(py, precision)?;
+    map1(py, [a, b, c, d], |[s, r, rd, i]| {
+        let x = [s, r, rd, i, m.zeta, m.inv_phi, kp, ki];
+        match scalar {
+            Scalar::F64 => law(x)[0],
+            Scalar::F32 => in_precision::<f32, 8, 1>(x, law)[0],
+        }
     })
 }
 
 /// Eq. 29–30 over arrays: `voltage` = (v, v*, v̇*, ∫(v* − v)), `converter` = (C, R), `gains` =
 /// (K_p, K_i).
 #[pyfunction]
-#[pyo3(signature = (voltage, converter, gains))]
+#[pyo3(signature = (voltage, converter, gains, precision="f64"))]
 pub(crate) fn law_switched_current_ref<'py>(
     py: Python<'py>,
     voltage: Arrays4<'py>,
     converter: &Bound<'py, PyAny>,
     gains: &Bound<'py, PyAny>,
+    precision: &str,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let [c, r] = reals(converter, "converter", ["C", "R"], None)?;
     let conv = switched::CurrentCoef::new(c, r);
     let [kp, ki] = reals(gains, "gains", ["Kp", "Ki"], None)?;
-    let gains = PiGains { kp, ki };
     let (a, b, c, d) = voltage;
-    map1(py, [a, b, c, d], |[signal, reference, reference_dot, integral]| {
-        switched::current_ref(Tracking { signal, reference, reference_dot, integral }, conv, gains)
+    fn law<R: Real>([signal, reference, reference_dot, integral, c, inv_r, kp, ki]: [R; 8]) -> [R; 1] {
+        let conv = switched::CurrentCoef { c, inv_r };
+        [switched::current_ref(
+            Tracking { signal, reference, reference_dot, integral },
+            conv,
+            PiGains { kp, ki },
+        )]
+    }
+    let scalar = scalar(py, precision)?;
+    map1(py, [a, b, c, d], |[s, r, rd, i]| {
+        let x = [s, r, rd, i, conv.c, conv.inv_r, kp, ki];
+        match scalar {
+            Scalar::F64 => law(x)[0],
+            Scalar::F32 => in_precision::<f32, 8, 1>(x, law)[0],
+        }
     })
 }
 
@@ -167,20 +233,32 @@ pub(crate) fn law_switched_u<'py>(
 /// Eq. 43 over arrays: `signals` = (v, v̇, v*, v̇*, v̈*, ∫(v − v*)), `converter` = (L, C, R, E),
 /// `betas` = (β2, β1, β0).
 #[pyfunction]
-#[pyo3(signature = (signals, converter, betas))]
+#[pyo3(signature = (signals, converter, betas, precision="f64"))]
 pub(crate) fn law_average_duty<'py>(
     py: Python<'py>,
     signals: Arrays6<'py>,
     converter: &Bound<'py, PyAny>,
     betas: &Bound<'py, PyAny>,
+    precision: &str,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let [l, c, r, e] = reals(converter, "converter", ["L", "C", "R", "E"], None)?;
-    let coef = average::DutyCoef::new(l, c, r, e);
+    let k = average::DutyCoef::new(l, c, r, e);
     let [b2, b1, b0] = reals(betas, "betas", ["beta2", "beta1", "beta0"], None)?;
-    let betas = average::Betas { b2, b1, b0 };
     let (a, b, c, d, e, f) = signals;
-    map1(py, [a, b, c, d, e, f], |[v, v_dot, v_ref, v_ref_dot, v_ref_ddot, integral]| {
-        average::duty(average::DutyInput { v, v_dot, v_ref, v_ref_dot, v_ref_ddot, integral }, &coef, betas)
+    #[allow(clippy::many_single_char_names)]
+    fn law<R: Real>(x: [R; 12]) -> [R; 1] {
+        let [v, v_dot, v_ref, v_ref_dot, v_ref_ddot, integral, lc_over_e, l_over_re, inv_e, b2, b1, b0] = x;
+        let coef = average::DutyCoef { lc_over_e, l_over_re, inv_e };
+        let input = average::DutyInput { v, v_dot, v_ref, v_ref_dot, v_ref_ddot, integral };
+        [average::duty(input, &coef, average::Betas { b2, b1, b0 })]
+    }
+    let scalar = scalar(py, precision)?;
+    map1(py, [a, b, c, d, e, f], |[v, vd, vr, vrd, vrdd, i]| {
+        let x = [v, vd, vr, vrd, vrdd, i, k.lc_over_e, k.l_over_re, k.inv_e, b2, b1, b0];
+        match scalar {
+            Scalar::F64 => law(x)[0],
+            Scalar::F32 => in_precision::<f32, 12, 1>(x, law)[0],
+        }
     })
 }
 
