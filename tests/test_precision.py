@@ -145,3 +145,15 @@ def test_reproduce_precision_f32_adds_the_column(tmp_path: Path) -> None:
 def test_reproduce_rejects_an_unknown_precision(capsys: pytest.CaptureFixture[str]) -> None:
     assert cli.main(["reproduce", "--precision", "f16"]) == 2
     assert "--precision: invalid choice: 'f16'" in capsys.readouterr().err
+
+
+def test_realtime_runs_the_loop_in_the_simulation_s_precision() -> None:
+    from ddwmr import realtime
+
+    for precision in ("f64", "f32"):
+        sim = ddwmr.Simulation(rate_hz=10_000, precision=precision)  # type: ignore[arg-type]
+        r = realtime.run(sim, rate_hz=10_000, seconds=0.05, privileges=False, pacer="sleep")
+        lp = r["loop"]
+        assert lp["precision"] == precision
+        assert lp["sim_ticks"] == r["ticks_run"] + r["faults"] > 0
+        assert lp["controller_faults"] == 0 and lp["safe_cause"] is None

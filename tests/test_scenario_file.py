@@ -299,7 +299,9 @@ def test_build_the_documented_example(tmp_path: Path) -> None:
     )
     assert built.params.motor_l.tau == PAPER.motor_l.tau
     assert built.gains == {"switched": ddwmr.SwitchedGains(Kp=30.0)}  # no average overrides: None
-    assert built.options == {"rates_hz": (50_000.0, 10_000.0, 50_000.0), "td": 1e-3, "omega_ref_dot": "dirty"}
+    assert built.options == {
+        "rates_hz": (50_000.0, 10_000.0, 50_000.0), "td": 1e-3, "omega_ref_dot": "dirty", "precision": "f64"
+    }
     sim = sf.make_simulation(built, "average")
     assert isinstance(sim, ddwmr.Simulation)
     assert (sim.controller, sim.scenario, sim.tick) == ("average", built.scenario, 0)  # type: ignore[attr-defined]

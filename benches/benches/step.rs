@@ -3,19 +3,32 @@
 //! past the trajectory lets the resting states decay into subnormal floats, whose arithmetic is
 //! many times slower on x86 and would measure that instead of the step. (The core now keeps its
 //! states out of the subnormal range; `closed_loop_step_at_rest` measures the step at rest.)
+//! `closed_loop_step_f32` is the same with the single-precision controller (the plant stays
+//! `f64`; docs/model.md §9): on x86 both scalars are hardware, so it shows what the seam's
+//! conversions and the compensated sums cost, not the Cortex-M4F's gain (docs/firmware.md).
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use ddwmr_core::reference::Precision;
 use ddwmr_core::{ControllerKind, Scenario, SimConfig, Simulation};
 
 fn closed_loop_step(c: &mut Criterion) {
+    steps::<f64>(c, "closed_loop_step");
+}
+
+fn closed_loop_step_f32(c: &mut Criterion) {
+    steps::<f32>(c, "closed_loop_step_f32");
+}
+
+fn steps<R: Precision>(c: &mut Criterion, group: &str) {
     for (name, kind) in [("switched", ControllerKind::Switched), ("average", ControllerKind::Average)] {
         let cfg = SimConfig::paper(kind, 50_000.0);
-        let mut sim = Simulation::new(cfg, &Scenario::nominal()).expect("paper configuration is valid");
+        let mut sim =
+            Simulation::<R>::with_precision(cfg, &Scenario::nominal()).expect("paper configuration is valid");
         let end = sim.ticks_for(16.8);
-        c.bench_function(&format!("closed_loop_step/{name}"), |b| {
+        c.bench_function(&format!("{group}/{name}"), |b| {
             b.iter_custom(|iters| {
                 let mut total = Duration::ZERO;
                 let mut left = iters;
@@ -53,5 +66,5 @@ fn closed_loop_step_at_rest(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, closed_loop_step, closed_loop_step_at_rest);
+criterion_group!(benches, closed_loop_step, closed_loop_step_f32, closed_loop_step_at_rest);
 criterion_main!(benches);

@@ -2,12 +2,15 @@
 //! and full 16.8 s runs of both hierarchies on all built-in scenarios (including the events'
 //! rediscretisations) must leave the count unchanged after construction; with the ideal power
 //! stage and with the prototype's diode stage (event location in discontinuous conduction,
-//! PWM pulses through the duty drive, a load nobody reserved).
+//! PWM pulses through the duty drive, a load nobody reserved); and with the single-precision
+//! controller (`Simulation<f32>`, and `ControlTask<PlantIo, f32>` as a board runs it).
 //! Own binary (harness = false) so no test-harness thread allocates concurrently.
 
 use ddwmr_alloc_count::{allocations, assert_installed, Counting};
 use ddwmr_core::runtime::io::{Actuators, Command, Drive, PlantIo, Sensors};
-use ddwmr_core::{ControllerKind, MetricsAccumulator, PowerStage, Scenario, SimConfig, Simulation};
+use ddwmr_core::{
+    ControlTask, ControllerKind, MetricsAccumulator, PowerStage, Scenario, SimConfig, Simulation, Watchdog,
+};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -48,6 +51,32 @@ fn main() {
             }
         }
     }
+    // Single precision: the simulation and the task, every built-in scenario, both hierarchies.
+    for name in ddwmr_core::scenario::BUILTIN {
+        let scenario = Scenario::builtin(name).expect("built-in");
+        for kind in [ControllerKind::Switched, ControllerKind::Average] {
+            let cfg = SimConfig::paper(kind, 50_000.0);
+            let mut sim = Simulation::<f32>::with_precision(cfg, &scenario).expect("valid");
+            let io = PlantIo::new(&cfg, &scenario).expect("valid");
+            let wd = Watchdog::new(1_000_000).expect("valid");
+            let mut task =
+                ControlTask::<PlantIo, f32>::with_precision(&cfg.controller, &scenario.trajectory, wd, io)
+                    .expect("valid");
+            let n = sim.ticks_for(16.8);
+            let start = allocations();
+            let mut faults = 0u32;
+            for k in 0..n {
+                faults += u32::from(sim.step().fault);
+                task.step(k * 20_000);
+            }
+            sim.reset();
+            task.reset();
+            let allocated = allocations() - start;
+            assert_eq!(allocated, 0, "f32: {name}/{kind:?}: {allocated} allocations during {n} steps");
+            assert_eq!(faults, 0, "f32: {name}/{kind:?} faulted");
+            checked += 1;
+        }
+    }
     // The diode stage driven by duty cycles (a PWM pulse every tick, located segments), with a
     // load change to a scale nobody reserved (its tables computed in the step).
     let mut cfg = SimConfig::paper(ControllerKind::Average, 50_000.0);
@@ -70,6 +99,9 @@ fn main() {
     let allocated = allocations() - start;
     assert_eq!(allocated, 0, "unreserved load: {allocated} allocations");
     checked += 2;
-    println!("alloc_free: 12 runs x 840000 steps (ideal and prototype stage), duty drive, unreserved load: 0 allocations");
+    println!(
+        "alloc_free: 12 runs x 840000 steps (ideal and prototype stage), 6 in f32 (simulation and task), \
+         duty drive, unreserved load: 0 allocations"
+    );
     println!("{checked} passed, 0 failed");
 }

@@ -7,7 +7,7 @@
 //! Covered: every constructor the firmware uses (they return errors instead of panicking) and
 //! every per-tick step: the controller (both hierarchies, with and without supplied sin/cos),
 //! the plant (including load and supply changes), the I/O-seam task, the simulation, and the
-//! record hash. Inputs go through `black_box`, so nothing is constant-folded away.
+//! record hash; and the single-precision controller, task and simulation (`f32`) the same way. Inputs go through `black_box`, so nothing is constant-folded away.
 
 #![no_std]
 #![no_main]
@@ -16,6 +16,7 @@ use core::hint::black_box;
 
 use cortex_m_rt::entry;
 use ddwmr_core::pose::Trig;
+use ddwmr_core::reference::{TaskReference, TickReference};
 use ddwmr_core::trajectory::{ReferenceRobot, Trajectory, PAPER_SEGMENTS};
 use ddwmr_core::{
     ControlTask, Controller, ControllerKind, Measurement, Plant, PlantIo, Pose, RecordHash, Scenario,
@@ -68,6 +69,16 @@ fn main() -> ! {
             errors = black_box(errors.wrapping_add(1));
         }
     };
+    // Single precision: its constructors and steps, on the same inputs.
+    let ctrl32 = Controller::<f32>::with_precision(&cfg.controller);
+    let task32 = ControlTask::<_, f32>::with_precision(&cfg.controller, &sc.trajectory, wd, io);
+    let sim32 = Simulation::<f32>::with_precision(cfg, &sc);
+    let (Ok(mut ctrl32), Ok(mut task32), Ok(mut sim32)) = (ctrl32, task32, sim32) else {
+        loop {
+            errors = black_box(errors.wrapping_add(1));
+        }
+    };
+    let mut reference32 = TickReference::<f32>::new(&sc.trajectory, black_box(2e-5));
     let mut reference = ReferenceRobot::new(&sc.trajectory);
     let mut hash = RecordHash::new();
     let mut k = 0u64;
@@ -83,6 +94,25 @@ fn main() -> ! {
             plant.set_scales(black_box([0.5, 1.0]), black_box([1.0, 0.65]));
             plant.reserve_load_scale(black_box(0.09));
         }
+        let m32 = m.cast::<f32>();
+        let u32_ = if black_box(k).is_multiple_of(3) {
+            ctrl32
+                .update_with_trig(
+                    &m32,
+                    trig.cast(),
+                    &reference32.pose(),
+                    reference32.trig(),
+                    &reference32.now(),
+                )
+                .u
+        } else {
+            ctrl32.update(&m32, &black_box(Pose::<f64>::default()).cast(), &reference32.now()).u
+        };
+        black_box(u32_);
+        reference32.advance(black_box(k + 1));
+        task32.step(black_box(k * 20_000));
+        hash.push(&task32.record());
+        hash.push(&sim32.step());
         plant.step(black_box(u));
         reference.advance(&sc.trajectory, black_box(1e-3), black_box(2e-5));
         task.step(black_box(k * 20_000));
@@ -91,6 +121,10 @@ fn main() -> ! {
         if black_box(k) == u64::MAX {
             sim.reset();
             ctrl.reset();
+            sim32.reset();
+            ctrl32.reset();
+            task32.reset();
+            reference32.reset();
             plant.reset(black_box(Pose::default()));
         }
         black_box(hash.finish());
