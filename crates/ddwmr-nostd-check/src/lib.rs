@@ -22,6 +22,22 @@ pub extern "C" fn ddwmr_nostd_run(ticks: u32, average: u32) -> i64 {
     (x * 1e6) as i64
 }
 
+/// [`ddwmr_nostd_run`] with the single-precision controller.
+#[no_mangle]
+pub extern "C" fn ddwmr_nostd_run_f32(ticks: u32, average: u32) -> i64 {
+    let kind = if average == 0 { ControllerKind::Switched } else { ControllerKind::Average };
+    let Ok(mut sim) =
+        Simulation::<f32>::with_precision(SimConfig::paper(kind, 50_000.0), &Scenario::nominal())
+    else {
+        return -1;
+    };
+    let mut x = 0.0;
+    for _ in 0..ticks {
+        x = sim.step().pose.x;
+    }
+    (x * 1e6) as i64
+}
+
 ddwmr_core::only_without_std! {
     #[panic_handler]
     fn panic(_info: &core::panic::PanicInfo<'_>) -> ! {
