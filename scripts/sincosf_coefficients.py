@@ -22,6 +22,7 @@ math::single` (sampled) and the exhaustive sweep documented in docs/model.md §9
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -49,7 +50,14 @@ def h(t: np.ndarray) -> np.ndarray:
     return out
 
 
-def remez(f, weight, lo: float, hi: float, degree: int, iterations: int = 30) -> np.ndarray:
+def remez(
+    f: Callable[[np.ndarray], np.ndarray],
+    weight: Callable[[np.ndarray], np.ndarray],
+    lo: float,
+    hi: float,
+    degree: int,
+    iterations: int = 30,
+) -> np.ndarray:
     """Coefficients c (lowest first) of the polynomial p minimising max |weight·(f − p)| on
     [lo, hi]: the exchange algorithm on a dense grid."""
     grid = np.linspace(lo, hi, 200_001)
@@ -105,7 +113,9 @@ def main() -> None:
     es, ec = ulps(sp, np.sin(r_exact)), ulps(cp, np.cos(r_exact))
     print(f"kernel errors on |r| <= {R_MAX}: sin {es.max():.3f} ulp, cos {ec.max():.3f} ulp "
           f"(abs {np.abs(sp - np.sin(r_exact)).max():.3g}, {np.abs(cp - np.cos(r_exact)).max():.3g})")
-    print(f"fit alone (no f32 rounding): sin rel {np.abs(r_exact**3 * (g(r_exact**2) - np.polyval(cs[::-1], r_exact**2)) / np.where(r_exact == 0, 1, np.sin(r_exact))).max():.3g}")
+    t = r_exact**2
+    fit = r_exact**3 * (g(t) - np.polyval(cs[::-1], t)) / np.where(r_exact == 0, 1, np.sin(r_exact))
+    print(f"fit alone (no f32 rounding): sin rel {np.abs(fit).max():.3g}")
     assert math.isclose(float(s32[0]), -1.0 / 6.0, rel_tol=1e-4)
 
 

@@ -48,6 +48,11 @@ class Function:
 
 def disassemble(elf: str, objdump: str) -> dict[str, Function]:
     text = subprocess.run([objdump, "-d", "--no-show-raw-insn", elf], check=True, capture_output=True, text=True).stdout
+    return parse(text)
+
+
+def parse(text: str) -> dict[str, Function]:
+    """The functions of `objdump -d --no-show-raw-insn` output, with their calls."""
     funcs: dict[str, Function] = {}
     cur: Function | None = None
     for line in text.splitlines():

@@ -16,6 +16,11 @@
 //! rounded up, are [`MAX_ABS_ERROR`] and [`MAX_ULPS`]; correctly rounded would be 0.5 ulp).
 //! Beyond 8192 rad the reduction loses accuracy gradually (an `f32` heading there is itself only
 //! resolved to 10⁻³ rad). Non-finite arguments give NaN.
+//!
+//! Sine and cosine are the only transcendental functions on the `f32` controller's step: it
+//! takes no square root and no arctangent (docs/model.md §9), so none is provided here. The
+//! firmware check (`scripts/soft_double_calls.py`) fails if the step ever reaches a software
+//! double routine, e.g. through a `libm` `f32` function added later.
 
 /// 2/π rounded to `f32`.
 const FRAC_2_PI: f32 = 0.636_619_75;
