@@ -11,14 +11,12 @@ import json
 import math
 from pathlib import Path
 
+import ddwmr
+import ddwmr._ddwmr as compiled
 import pytest
-
-compiled = pytest.importorskip("ddwmr._ddwmr")
-
-import ddwmr  # noqa: E402
-from ddwmr import cli  # noqa: E402
-from ddwmr import scenario_file as sf  # noqa: E402
-from ddwmr.report import F32_WIDEN, f32_inside, f32_statement, write_report_md  # noqa: E402
+from ddwmr import cli
+from ddwmr import scenario_file as sf
+from ddwmr.report import F32_WIDEN, f32_inside, f32_statement, write_report_md
 
 GOLDEN = Path(__file__).resolve().parent / "golden" / "record_hashes.json"
 RUNS_F32 = [r for r in json.loads(GOLDEN.read_text())["runs_f32"] if r["ticks"] == 100_000]

@@ -21,12 +21,9 @@ import math
 
 import numpy as np
 import pytest
+from ddwmr import laws
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-pytest.importorskip("ddwmr._ddwmr")
-
-from ddwmr import laws  # noqa: E402
 
 EPS = 2.0**-24
 C = 16.0
