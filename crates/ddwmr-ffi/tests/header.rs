@@ -58,6 +58,9 @@ fn header_declares_the_api() {
         "ddwmr_abi_version",
         "#define DDWMR_CONTROLLER_SIZE",
         "#define DDWMR_PLANT_SIZE",
+        "#define DDWMR_PRECISION_F64 0",
+        "#define DDWMR_PRECISION_F32 1",
+        "uint32_t precision;",
         "DDWMR_ALIGNED(16) DdwmrController",
         "DDWMR_ALIGNED(16) DdwmrPlant",
     ] {
