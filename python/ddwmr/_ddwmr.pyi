@@ -20,6 +20,7 @@ __all__ = [
     "OMEGA_REF_DOT",
     "PLANTS",
     "PLANT_SIGNALS",
+    "PRECISIONS",
     "QUANTITIES",
     "REASONS",
     "RECTIFIERS",
@@ -84,6 +85,7 @@ OMEGA_REF_DOT: tuple[str, ...]
 QUANTITIES: tuple[str, ...]
 CONVERTERS: tuple[str, ...]
 RECTIFIERS: tuple[str, ...]
+PRECISIONS: tuple[str, ...]
 REASONS: tuple[str, ...]
 
 class ConfigError(ValueError):
@@ -176,6 +178,7 @@ class Simulation:
         rates_hz: Sequence[float] | None = None,
         metrics_from: float | None = None,
         power_stage: Any | None = None,
+        precision: str = "f64",
     ) -> Self: ...
     def step(self) -> Record: ...
     def run(
@@ -203,6 +206,8 @@ class Simulation:
     def dt(self) -> float: ...
     @property
     def fault_count(self) -> int: ...
+    @property
+    def precision(self) -> str: ...
     @property
     def fault_tick(self) -> int | None: ...
     @property
@@ -272,25 +277,29 @@ def builtin_events(name: str) -> list[tuple[float, str, float, str]]: ...
 def decimate(trace: Mapping[str, _F64], every: int) -> dict[str, _F64]: ...
 def compute_metrics(trace: Mapping[str, _F64], t_start: float = 2.0) -> dict[str, float]: ...
 def law_kinematic_errors(
-    pose: tuple[_F64, _F64, _F64], reference: tuple[_F64, _F64, _F64], K2: float, K3: float
+    pose: tuple[_F64, _F64, _F64], reference: tuple[_F64, _F64, _F64], K2: float, K3: float, precision: str = "f64"
 ) -> tuple[_F64, _F64, _F64]: ...
 def law_wheel_speed_refs(
     e: tuple[_F64, _F64, _F64],
     reference: tuple[_F64, _F64],
     gains: tuple[float, float, float],
     robot: tuple[float, float],
+    precision: str = "f64",
 ) -> tuple[_F64, _F64]: ...
 def law_flatness_voltage(
-    speed: tuple[_F64, _F64, _F64, _F64], motor: tuple[float, float], gains: tuple[float, float]
+    speed: tuple[_F64, _F64, _F64, _F64], motor: tuple[float, float], gains: tuple[float, float],
+    precision: str = "f64",
 ) -> _F64: ...
 def law_switched_current_ref(
-    voltage: tuple[_F64, _F64, _F64, _F64], converter: tuple[float, float], gains: tuple[float, float]
+    voltage: tuple[_F64, _F64, _F64, _F64], converter: tuple[float, float], gains: tuple[float, float],
+    precision: str = "f64",
 ) -> _F64: ...
 def law_switched_u(i: _F64, i_star: _F64) -> _F64: ...
 def law_average_duty(
     signals: tuple[_F64, _F64, _F64, _F64, _F64, _F64],
     converter: tuple[float, float, float, float],
     betas: tuple[float, float, float],
+    precision: str = "f64",
 ) -> _F64: ...
 def law_average_gains(a2: _F64, xi2: _F64, wn2: _F64) -> tuple[_F64, _F64, _F64]: ...
 def law_flatness_gains(zeta1: _F64, wn1: _F64) -> tuple[_F64, _F64]: ...

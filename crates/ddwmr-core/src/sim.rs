@@ -3,11 +3,19 @@
 //! Within tick k (docs/model.md §1): apply the scenario change due at t_k, sample the plant at t_k,
 //! run the control levels, hold u_k (and R_k, E_k) over [t_k, t_{k+1}), advance the plant and
 //! the reference robot. The [`Record`] of tick k holds the signals at t_k and the u_k chosen then.
+//!
+//! `Simulation` runs the `f64` controller; `Simulation<f32>` the single-precision one with its
+//! own single-precision reference robot, as a board would run them (docs/model.md §9). The
+//! plant, the reference pose in the records and everything computed from them (metrics,
+//! hashes) stay `f64`; the controller's inputs are rounded to its precision and its outputs
+//! widened back at the seam.
 
 use crate::control::{Controller, ControllerConfig, ControllerKind, Measurement};
 use crate::error::{ConfigError, Result};
 use crate::plant::{Plant, PlantModel, PowerStage};
 use crate::pose::Pose;
+use crate::real::Scalar;
+use crate::reference::Precision;
 use crate::scenario::{Quantity, Scenario, Schedule};
 use crate::trajectory::ReferenceRobot;
 
@@ -152,15 +160,18 @@ impl Record {
 /// precomputed at construction; beyond [`PRECOMPUTED_SCALES`](crate::plant::PRECOMPUTED_SCALES)
 /// distinct load factors per wheel it adds one fixed-cost rediscretisation on its tick).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Simulation {
+pub struct Simulation<R: Precision = f64> {
     cfg: SimConfig,
     scenario: Scenario,
     schedule: Schedule,
     /// The plant; its companion pose is the reference robot's (moved with the robot's).
     plant: Plant,
-    ctrl: Controller,
+    ctrl: Controller<R>,
     /// The reference velocities and cursor (its own pose is not used here).
     reference: ReferenceRobot,
+    /// The controller's own reference in its precision (nothing for `f64`, whose controller
+    /// tracks the `f64` one above).
+    board: R::SimReference,
     tick: u64,
     /// t of `tick`, k·dt (kept so that each step converts one tick count, not two).
     t: f64,
@@ -172,8 +183,15 @@ pub struct Simulation {
 impl Simulation {
     /// Builds the loop for `scenario`. Every trajectory segment must last at least one tick.
     pub fn new(cfg: SimConfig, scenario: &Scenario) -> Result<Self> {
+        Self::with_precision(cfg, scenario)
+    }
+}
+
+impl<R: Precision> Simulation<R> {
+    /// [`new`](Simulation::new) with the controller (and its reference robot) in precision `R`.
+    pub fn with_precision(cfg: SimConfig, scenario: &Scenario) -> Result<Self> {
         let rate = cfg.controller.rate_hz;
-        let ctrl = Controller::new(&cfg.controller)?;
+        let ctrl = Controller::with_precision(&cfg.controller)?;
         let mut plant =
             Plant::with_power_stage(cfg.plant, cfg.truth, cfg.power_stage, rate, cfg.initial_pose)?;
         let dt = plant.dt();
@@ -205,6 +223,7 @@ impl Simulation {
         }
         plant.validate_reserved()?;
         let reference = ReferenceRobot::new(&scenario.trajectory);
+        let board = R::sim_reference(&scenario.trajectory, dt);
         Ok(Self {
             cfg,
             scenario: *scenario,
@@ -212,6 +231,7 @@ impl Simulation {
             plant,
             ctrl,
             reference,
+            board,
             tick: 0,
             t: 0.0,
             dt,
@@ -226,16 +246,20 @@ impl Simulation {
         }
         let t = self.t;
         let st = self.plant.state();
-        let refs = self.reference.now;
         let reference = self.plant.companion();
         let pose_ref = reference.pose;
-        let sig = self.ctrl.update_with_trig(
-            &Measurement::from(&st),
-            self.plant.heading_trig(),
-            &pose_ref,
-            reference.trig,
-            &refs,
-        );
+        // The seam: the controller's inputs in its precision, its signals widened back.
+        let (c_pose, c_trig, c_refs) = R::sim_inputs(&self.board, &reference, &self.reference.now);
+        let sig = self
+            .ctrl
+            .update_with_trig(
+                &Measurement::from(&st).cast(),
+                self.plant.heading_trig().cast(),
+                &c_pose,
+                c_trig,
+                &c_refs,
+            )
+            .to_f64();
         let rec = Record {
             tick: self.tick,
             t,
@@ -261,6 +285,7 @@ impl Simulation {
         // tick below 2⁶³, i.e. for 5.8 million years at 50 kHz; saturated beyond.
         self.t = self.tick.min(i64::MAX as u64) as i64 as f64 * self.dt;
         let (ds, dphi) = self.reference.next_arc(&self.scenario.trajectory, self.t, self.dt);
+        R::sim_advance(&mut self.board, self.tick);
         self.plant.step_with(sig.u, ds, dphi);
         rec
     }
@@ -271,6 +296,7 @@ impl Simulation {
         self.ctrl.reset();
         self.schedule.rewind();
         self.reference = ReferenceRobot::new(&self.scenario.trajectory);
+        self.board = R::sim_reference(&self.scenario.trajectory, self.dt);
         self.tick = 0;
         self.t = 0.0;
         self.first_fault = None;
@@ -319,7 +345,102 @@ impl Simulation {
     }
 
     /// The controller.
-    pub fn controller(&self) -> &Controller {
+    pub fn controller(&self) -> &Controller<R> {
         &self.ctrl
+    }
+}
+
+/// A [`Simulation`] of either precision, chosen at run time ([`Scalar`]), for the front ends
+/// that take the precision as a value. Each method is the variant's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+// The variants differ by the controller's size (both are tens of KB); there is no heap to box in.
+#[allow(clippy::large_enum_variant)]
+pub enum AnySimulation {
+    /// The `f64` controller.
+    F64(Simulation),
+    /// The `f32` controller and reference robot.
+    F32(Simulation<f32>),
+}
+
+macro_rules! either {
+    ($self:expr, $s:ident => $e:expr) => {
+        match $self {
+            AnySimulation::F64($s) => $e,
+            AnySimulation::F32($s) => $e,
+        }
+    };
+}
+
+impl AnySimulation {
+    /// [`Simulation::with_precision`] in precision `scalar`.
+    pub fn new(cfg: SimConfig, scenario: &Scenario, scalar: Scalar) -> Result<Self> {
+        Ok(match scalar {
+            Scalar::F64 => Self::F64(Simulation::new(cfg, scenario)?),
+            Scalar::F32 => Self::F32(Simulation::with_precision(cfg, scenario)?),
+        })
+    }
+
+    /// The controller's precision.
+    pub fn precision(&self) -> Scalar {
+        match self {
+            Self::F64(_) => Scalar::F64,
+            Self::F32(_) => Scalar::F32,
+        }
+    }
+
+    /// [`Simulation::step`].
+    #[inline]
+    pub fn step(&mut self) -> Record {
+        either!(self, s => s.step())
+    }
+
+    /// [`Simulation::reset`].
+    pub fn reset(&mut self) {
+        either!(self, s => s.reset())
+    }
+
+    /// [`Simulation::fault_tick`].
+    pub fn fault_tick(&self) -> Option<u64> {
+        either!(self, s => s.fault_tick())
+    }
+
+    /// Times the controller latched its fault since construction.
+    pub fn fault_count(&self) -> u32 {
+        either!(self, s => s.controller().fault_count())
+    }
+
+    /// [`Simulation::tick`].
+    pub fn tick(&self) -> u64 {
+        either!(self, s => s.tick())
+    }
+
+    /// [`Simulation::time`], s.
+    pub fn time(&self) -> f64 {
+        either!(self, s => s.time())
+    }
+
+    /// [`Simulation::dt`], s.
+    pub fn dt(&self) -> f64 {
+        either!(self, s => s.dt())
+    }
+
+    /// [`Simulation::ticks_for`].
+    pub fn ticks_for(&self, seconds: f64) -> u64 {
+        either!(self, s => s.ticks_for(seconds))
+    }
+
+    /// [`Simulation::config`].
+    pub fn config(&self) -> &SimConfig {
+        either!(self, s => s.config())
+    }
+
+    /// [`Simulation::scenario`].
+    pub fn scenario(&self) -> &Scenario {
+        either!(self, s => s.scenario())
+    }
+
+    /// [`Simulation::plant`].
+    pub fn plant(&self) -> &Plant {
+        either!(self, s => s.plant())
     }
 }
