@@ -15,6 +15,7 @@ from . import _ddwmr, laws, metrics, realtime
 from ._ddwmr import ConfigError, Record
 from .config import (
     BUILTIN_SCENARIOS,
+    AdcChannel,
     AverageGains,
     Buck,
     Event,
@@ -22,6 +23,7 @@ from .config import (
     Params,
     PowerStage,
     Scenario,
+    Sensors,
     SwitchedGains,
     Trajectory,
 )
@@ -30,6 +32,7 @@ from .simulation import Plant, Simulation, Trace
 __version__: str = _ddwmr.__version__
 
 __all__ = [
+    "AdcChannel",
     "AverageGains",
     "BUILTIN_SCENARIOS",
     "Buck",
@@ -41,6 +44,7 @@ __all__ = [
     "PowerStage",
     "Record",
     "Scenario",
+    "Sensors",
     "Simulation",
     "SwitchedGains",
     "Trace",

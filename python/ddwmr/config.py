@@ -19,6 +19,7 @@ __all__ = [
     "BUILTIN_SCENARIOS",
     "CONTROLLERS",
     "PLANTS",
+    "AdcChannel",
     "AverageGains",
     "Buck",
     "ConfigError",
@@ -31,6 +32,7 @@ __all__ = [
     "Rectifier",
     "Scenario",
     "SegmentTuple",
+    "Sensors",
     "SwitchedGains",
     "Trajectory",
 ]
@@ -250,6 +252,89 @@ class PowerStage(_Replace):
         """A diode Buck like the paper's: IRF540N-class MOSFET, 1N5822-class Schottky, assumed
         DCR and ESR (docs/power-stage.md)."""
         return cls(**_stage("prototype"))  # type: ignore[arg-type]
+
+
+Mount = Literal["motor", "wheel"]
+SpeedSource = Literal["truth", "encoder"]
+PoseSource = Literal["truth", "odometry"]
+
+
+@dataclass(frozen=True)
+class AdcChannel(_Replace):
+    """One analog measurement path (both wheels' channels of a quantity): a sensor and its
+    conditioning of ``gain`` [ADC volts per SI unit: V/V for a voltage probe, V/A for a current
+    probe], then a bipolar ADC of ``bits`` over ±``full_scale`` [V at the ADC] (``bits = 0``: not
+    quantised); ``offset`` and white Gaussian ``noise`` (σ) in SI units of the quantity, referred
+    to the input. The controller reads round((x + offset + σ·n)/q)·q with q = 2·full_scale/(gain·2^bits),
+    saturated at the ADC's codes (docs/model.md §9)."""
+
+    bits: int = 16
+    full_scale: float = 10.0
+    gain: float = 1.0
+    offset: float = 0.0
+    noise: float = 0.0
+
+    def __post_init__(self) -> None:
+        _ddwmr.check_adc(self)
+
+
+def _sensors(name: str) -> dict[str, object]:
+    values = dict(_D[f"sensors:{name}"])
+    for key in ("adc_v", "adc_i"):
+        if values[key] is not None:
+            values[key] = AdcChannel(**values[key])
+    return values
+
+
+@dataclass(frozen=True)
+class Sensors(_Replace):
+    """The measurement chain between the plant and the controller (docs/model.md §9); the
+    metrics always use the true signals.
+
+    - ``sample_delay``, ``actuation_delay``: whole base ticks (0–15); the controller at tick k
+      sees the sample of t_(k−sample_delay), and its command is applied from
+      t_(k+actuation_delay) (1: "sample at t_k, apply at t_(k+1)").
+    - Encoders: ``counts_per_rev`` counts per revolution of their shaft after quadrature (None:
+      exact wheel angles), on the ``mount`` "motor" shaft (behind the ``gear_ratio`` gearbox,
+      motor revolutions per wheel revolution) or on the "wheel".
+    - ``speed``: "truth", or "encoder": count differences over the speed level's period,
+      filtered with time constant ``speed_filter`` [s] (0: no filter).
+    - ``pose``: "truth" (an external tracker), or "odometry" from the measured wheel-angle
+      increments with the plant's exact-arc update.
+    - ``adc_v``, ``adc_i``: the output-voltage and inductor-current channels (None: exact).
+
+    :meth:`ideal` (the default) is today's behaviour; :meth:`prototype` is the paper's hardware
+    as far as it is described, every other value an assumption stated in docs/model.md §9."""
+
+    sample_delay: int = 0
+    actuation_delay: int = 0
+    counts_per_rev: int | None = None
+    mount: Mount = "motor"
+    gear_ratio: float = 30.0
+    speed: SpeedSource = "truth"
+    speed_filter: float = 0.0
+    pose: PoseSource = "truth"
+    adc_v: AdcChannel | None = None
+    adc_i: AdcChannel | None = None
+
+    def __post_init__(self) -> None:
+        for key in ("adc_v", "adc_i"):
+            value = getattr(self, key)
+            if value is not None and not isinstance(value, AdcChannel):
+                raise TypeError(f"{key} must be a ddwmr.AdcChannel or None, got {type(value).__name__}")
+        _ddwmr.check_sensors(self)
+
+    @classmethod
+    def ideal(cls) -> Sensors:
+        """No delays, exact signals: the controller reads the plant state."""
+        return cls(**_sensors("ideal"))  # type: ignore[arg-type]
+
+    @classmethod
+    def prototype(cls) -> Sensors:
+        """The paper's prototype: E6B2-CWZ6C encoders (1,000 P/R, 4,000 counts) on the motor
+        shafts behind 30:1 gearboxes, filtered count-difference speeds and odometry, a
+        DS1104-like 16-bit ADC behind P5200A and A622 probes, a one-tick actuation delay."""
+        return cls(**_sensors("prototype"))  # type: ignore[arg-type]
 
 
 #: Names of the built-in scenarios (the core's list).

@@ -8,7 +8,7 @@ from typing import Literal
 import numpy as np
 
 from . import _ddwmr
-from .config import AverageGains, Params, PowerStage, Scenario, SwitchedGains
+from .config import AverageGains, Params, PowerStage, Scenario, Sensors, SwitchedGains
 
 __all__ = ["Plant", "Simulation", "Trace"]
 
@@ -21,7 +21,10 @@ class Simulation(_ddwmr.Simulation):
 
     The controller designs itself from ``params`` (nominal); scenario events perturb only the
     plant, whose parameters are ``truth`` (default: ``params``) and whose converters have the
-    ``power_stage`` (default :meth:`PowerStage.ideal`; the controller never sees it).
+    ``power_stage`` (default :meth:`PowerStage.ideal`; the controller never sees it). The
+    controller reads the plant through ``sensors`` (default :meth:`Sensors.ideal`: the state
+    itself), whose noise is drawn from ``seed`` (the same seed gives the same run); the trace's
+    ``*_meas`` columns hold what it saw, the metrics use the truth.
     ``rates_hz`` = (high, medium, low) level rates, each dividing ``rate_hz``; ``td`` is the
     dirty-derivative time constant; ``omega_ref_dot`` = "dirty" or "analytic" (eq. 5). Metrics
     accumulate from ``metrics_from`` seconds on.
@@ -46,6 +49,8 @@ class Simulation(_ddwmr.Simulation):
         rates_hz: tuple[float, float, float] | None = None,
         metrics_from: float = 2.0,
         power_stage: PowerStage | None = None,
+        sensors: Sensors | None = None,
+        seed: int = 0,
     ) -> Simulation:
         if scenario is None:
             scenario = Scenario.builtin("nominal")
@@ -60,6 +65,7 @@ class Simulation(_ddwmr.Simulation):
         self = super().__new__(
             cls, controller, scenario, params or Params(), gains, plant, float(rate_hz), pose,
             truth, td, omega_ref_dot, rates_hz, metrics_from, _checked_stage(power_stage),
+            _checked_sensors(sensors), _checked_seed(seed),
         )
         self.controller = controller
         self.scenario = scenario
@@ -97,6 +103,18 @@ class Plant(_ddwmr.Plant):
 
     def __init__(self, *args: object, **kwargs: object) -> None:
         """Arguments are taken by ``__new__``."""
+
+
+def _checked_sensors(sensors: object) -> Sensors | None:
+    if sensors is not None and not isinstance(sensors, Sensors):
+        raise TypeError(f"sensors must be a ddwmr.Sensors or None, got {type(sensors).__name__}")
+    return sensors
+
+
+def _checked_seed(seed: object) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**64:
+        raise ValueError(f"seed must be an integer in [0, 2**64), got {seed!r}")
+    return seed
 
 
 def _checked_stage(stage: object) -> PowerStage | None:

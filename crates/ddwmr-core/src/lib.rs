@@ -29,6 +29,7 @@ pub mod plant_io;
 pub mod pose;
 pub mod runtime;
 pub mod scenario;
+pub mod sensors;
 pub mod sim;
 pub mod trajectory;
 pub mod wheels;
@@ -53,6 +54,7 @@ pub use runtime::task::{ControlTask, SafeCause};
 pub use runtime::timing::{Histogram, TickTimes};
 pub use runtime::watchdog::Watchdog;
 pub use scenario::{Converter, Event, Quantity, Scenario};
+pub use sensors::{AdcChannel, Encoder, MeasurementChain, Mount, PoseSource, SensorConfig, SpeedSource};
 pub use sim::{Record, SimConfig, Simulation};
 pub use trajectory::{Segment, Trajectory};
 

@@ -23,6 +23,18 @@ mod imp {
     pub fn round(x: f64) -> f64 {
         x.round()
     }
+    #[inline(always)]
+    pub fn floor(x: f64) -> f64 {
+        x.floor()
+    }
+    #[inline(always)]
+    pub fn ln(x: f64) -> f64 {
+        x.ln()
+    }
+    #[inline(always)]
+    pub fn exp(x: f64) -> f64 {
+        x.exp()
+    }
 }
 
 #[cfg(not(feature = "std"))]
@@ -46,6 +58,18 @@ mod imp {
     #[inline(always)]
     pub fn round(x: f64) -> f64 {
         libm::round(x)
+    }
+    #[inline(always)]
+    pub fn floor(x: f64) -> f64 {
+        libm::floor(x)
+    }
+    #[inline(always)]
+    pub fn ln(x: f64) -> f64 {
+        libm::log(x)
+    }
+    #[inline(always)]
+    pub fn exp(x: f64) -> f64 {
+        libm::exp(x)
     }
 }
 

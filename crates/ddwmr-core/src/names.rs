@@ -8,6 +8,7 @@ use crate::error::{lookup, Result};
 use crate::params::OmegaRefDot;
 use crate::plant::{PlantModel, Rectifier};
 use crate::scenario::{Converter, Quantity};
+use crate::sensors::{Mount, PoseSource, SpeedSource};
 
 /// An option with stable text names.
 pub trait Named: Sized + Copy + PartialEq + 'static {
@@ -66,6 +67,24 @@ impl Named for Rectifier {
     const NAMES: &'static [&'static str] = &["synchronous", "diode"];
 }
 
+impl Named for PoseSource {
+    const PARAM: &'static str = "sensors.pose";
+    const VARIANTS: &'static [Self] = &[PoseSource::Truth, PoseSource::Odometry];
+    const NAMES: &'static [&'static str] = &["truth", "odometry"];
+}
+
+impl Named for SpeedSource {
+    const PARAM: &'static str = "sensors.speed";
+    const VARIANTS: &'static [Self] = &[SpeedSource::Truth, SpeedSource::Encoder];
+    const NAMES: &'static [&'static str] = &["truth", "encoder"];
+}
+
+impl Named for Mount {
+    const PARAM: &'static str = "sensors.mount";
+    const VARIANTS: &'static [Self] = &[Mount::Motor, Mount::Wheel];
+    const NAMES: &'static [&'static str] = &["motor", "wheel"];
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -89,6 +108,9 @@ mod tests {
         round_trip::<Quantity>();
         round_trip::<Converter>();
         round_trip::<crate::plant::Rectifier>();
+        round_trip::<PoseSource>();
+        round_trip::<SpeedSource>();
+        round_trip::<Mount>();
         assert_eq!(ControllerKind::from_name("Switched").unwrap_err().reason.id(), "unknown_name");
     }
 }

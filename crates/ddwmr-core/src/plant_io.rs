@@ -1,7 +1,8 @@
-//! The simulated plant behind the I/O seam ([`Sensors`]/[`Actuators`]): ideal sensors that read
-//! the plant's state, and actuators that hold a command over one tick and advance the plant.
-//! It sits next to [`sim`](crate::sim), on the plant's side of the seam, so that the control
-//! code below the seam never sees the plant's internals.
+//! The simulated plant behind the I/O seam ([`Sensors`]/[`Actuators`]): sensors that read the
+//! plant's state through the measurement chain of [`SimConfig::sensors`] (ideal by default:
+//! the state itself), and actuators that hold a command over one tick (after the chain's
+//! actuation delay) and advance the plant. It sits next to [`sim`](crate::sim), on the plant's
+//! side of the seam, so that the control code below the seam never sees the plant's internals.
 
 use crate::control::Measurement;
 use crate::error::{finite, Result};
@@ -9,6 +10,7 @@ use crate::io::{Actuators, Command, Sensors};
 use crate::plant::{Plant, PlantState};
 use crate::pose::Trig;
 use crate::scenario::{Scenario, Schedule};
+use crate::sensors::{MeasurementChain, Sample};
 use crate::sim::SimConfig;
 
 impl PlantState {
@@ -43,18 +45,23 @@ pub enum Drive {
 /// scenario's R/E changes due at t_k first (the controller never sees them).
 ///
 /// Its time base is the number of writes: one write = one tick of dt, whatever the wall clock
-/// does (a tick dropped by the overrun policy pauses the simulated world).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// does (a tick dropped by the overrun policy pauses the simulated world). The measurement chain
+/// samples the plant once per tick, at the first `read` (or at the `write` if nothing read);
+/// reading again within the tick returns the same sample.
+#[derive(Debug, Clone, PartialEq)]
 pub struct PlantIo {
     plant: Plant,
     schedule: Schedule,
     tick: u64,
     drive: Drive,
+    chain: MeasurementChain,
+    /// This tick's sample, once taken.
+    sampled: Option<Sample>,
 }
 
 impl PlantIo {
     /// The plant of `cfg` (true parameters, physics, power stage, initial pose) at
-    /// `cfg.controller.rate_hz`,
+    /// `cfg.controller.rate_hz`, seen through the sensors of `cfg.sensors` (with `cfg.seed`),
     /// perturbed by `scenario`'s events. The pose and the parameters are validated as by
     /// [`Simulation::new`](crate::Simulation::new); the trajectory is the controller's business
     /// ([`ControlTask::new`](crate::runtime::task::ControlTask::new) checks it).
@@ -70,7 +77,11 @@ impl PlantIo {
             plant.reserve_load_scale(r);
         }
         plant.validate_reserved()?;
-        Ok(Self { plant, schedule, tick: 0, drive: Drive::Switches })
+        let c = &cfg.controller;
+        let mut chain =
+            MeasurementChain::new(&cfg.sensors, &c.rates, plant.dt(), &c.nominal.robot, p, cfg.seed)?;
+        chain.reset(&plant.state(), plant.heading_trig());
+        Ok(Self { plant, schedule, tick: 0, drive: Drive::Switches, chain, sampled: None })
     }
 
     /// The same adapter driven by `drive` instead of the switch states.
@@ -98,25 +109,50 @@ impl PlantIo {
     pub fn time(&self) -> f64 {
         self.tick as f64 * self.plant.dt()
     }
+
+    /// The measurement chain.
+    pub fn sensors(&self) -> &MeasurementChain {
+        &self.chain
+    }
+
+    /// This tick's sample through the chain, taken once.
+    #[inline]
+    fn sample(&mut self) -> Sample {
+        if let Some(s) = self.sampled {
+            return s;
+        }
+        let st = self.plant.state();
+        let s = if self.chain.is_ideal() {
+            Sample { m: st.measurement(), trig: self.plant.heading_trig() }
+        } else {
+            self.chain.sample(&st, self.plant.heading_trig(), self.plant.wheel_increments())
+        };
+        self.sampled = Some(s);
+        s
+    }
 }
 
 impl Sensors for PlantIo {
     #[inline]
     fn read(&mut self) -> Option<Measurement> {
-        Some(self.plant.state().measurement())
+        Some(self.sample().m)
     }
     #[inline]
     fn heading_trig(&self) -> Option<Trig> {
-        Some(self.plant.heading_trig())
+        Some(self.sampled.map_or_else(|| self.plant.heading_trig(), |s| s.trig))
     }
 }
 
 impl Actuators for PlantIo {
     #[inline]
     fn write(&mut self, cmd: &Command) {
+        // A tick nobody read is still sampled: the chain's counters and filters see every tick.
+        self.sample();
+        self.sampled = None;
         if let Some((r, e)) = self.schedule.due(self.tick) {
             self.plant.set_scales(r, e);
         }
+        let cmd = if self.chain.is_ideal() { *cmd } else { self.chain.actuate(*cmd) };
         let u = match self.drive {
             Drive::Switches => cmd.u,
             Drive::Duty => cmd.duty,

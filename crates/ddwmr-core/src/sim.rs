@@ -1,14 +1,18 @@
 //! The closed loop: reference robot → hierarchy → plant, one base tick per [`Simulation::step`].
 //!
-//! Within tick k (docs/model.md §1): apply the scenario change due at t_k, sample the plant at t_k,
-//! run the control levels, hold u_k (and R_k, E_k) over [t_k, t_{k+1}), advance the plant and
-//! the reference robot. The [`Record`] of tick k holds the signals at t_k and the u_k chosen then.
+//! Within tick k (docs/model.md §1): apply the scenario change due at t_k, sample the plant at t_k
+//! (through the measurement chain of [`SimConfig::sensors`], docs/model.md §9), run the control
+//! levels, hold u_k (and R_k, E_k) over [t_k, t_{k+1}) (or, with an actuation delay, the u chosen
+//! that many ticks earlier), advance the plant and the reference robot. The [`Record`] of tick k
+//! holds the true signals at t_k, what the controller saw, and the u_k chosen then.
 
 use crate::control::{Controller, ControllerConfig, ControllerKind, Measurement};
 use crate::error::Result;
+use crate::io::Command;
 use crate::plant::{Plant, PlantModel, PowerStage};
 use crate::pose::Pose;
 use crate::scenario::{Scenario, Schedule};
+use crate::sensors::{MeasurementChain, SensorConfig};
 use crate::trajectory::ReferenceRobot;
 
 /// Everything a closed-loop run is built from.
@@ -23,6 +27,11 @@ pub struct SimConfig {
     /// The true plant's power stage (default ideal: today's converter). The controllers never
     /// see it: they keep designing from `controller.nominal`.
     pub power_stage: PowerStage,
+    /// The measurement chain between the plant and the controller (default ideal: the
+    /// controller reads the plant state, no delays).
+    pub sensors: SensorConfig,
+    /// Seed of the measurement noise: the same seed gives the same run.
+    pub seed: u64,
     /// Robot pose at t = 0 (the reference robot always starts at the origin).
     pub initial_pose: Pose,
 }
@@ -35,6 +44,8 @@ impl Default for SimConfig {
             truth: controller.nominal,
             plant: PlantModel::Coupled,
             power_stage: PowerStage::ideal(),
+            sensors: SensorConfig::ideal(),
+            seed: 0,
             initial_pose: Pose::default(),
         }
     }
@@ -83,12 +94,15 @@ pub struct Record {
     pub saturation: u8,
     /// Safe state latched.
     pub fault: bool,
+    /// What the controller saw on this tick: the pose, wheel speeds, voltages and currents after
+    /// the measurement chain (equal to the true ones above with ideal sensors).
+    pub measured: Measurement,
 }
 
 impl Record {
     /// Names of the float signals of [`values`](Self::values), in its order (index 0 = right:
     /// `_r`, 1 = left: `_l`).
-    pub const SIGNALS: [&'static str; 24] = [
+    pub const SIGNALS: [&'static str; 33] = [
         "t",
         "x",
         "y",
@@ -113,11 +127,20 @@ impl Record {
         "ia_l",
         "u_r",
         "u_l",
+        "x_meas",
+        "y_meas",
+        "phi_meas",
+        "omega_r_meas",
+        "omega_l_meas",
+        "v_r_meas",
+        "v_l_meas",
+        "i_r_meas",
+        "i_l_meas",
     ];
 
     /// The float signals named by [`SIGNALS`](Self::SIGNALS) (not `low`, `saturation`, `fault`).
-    pub fn values(&self) -> [f64; 24] {
-        let (p, q) = (self.pose, self.pose_ref);
+    pub fn values(&self) -> [f64; 33] {
+        let (p, q, m) = (self.pose, self.pose_ref, &self.measured);
         [
             self.t,
             p.x,
@@ -143,6 +166,15 @@ impl Record {
             self.ia[1],
             self.u[0],
             self.u[1],
+            m.pose.x,
+            m.pose.y,
+            m.pose.phi,
+            m.omega[0],
+            m.omega[1],
+            m.v[0],
+            m.v[1],
+            m.i[0],
+            m.i[1],
         ]
     }
 }
@@ -151,7 +183,7 @@ impl Record {
 /// nothing, cannot panic and does constant work (a load change switches to a discretisation
 /// precomputed at construction; beyond [`PRECOMPUTED_SCALES`](crate::plant::PRECOMPUTED_SCALES)
 /// distinct load factors per wheel it adds one fixed-cost rediscretisation on its tick).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Simulation {
     cfg: SimConfig,
     scenario: Scenario,
@@ -159,6 +191,8 @@ pub struct Simulation {
     /// The plant; its companion pose is the reference robot's (moved with the robot's).
     plant: Plant,
     ctrl: Controller,
+    /// Between the plant and the controller (skipped when ideal).
+    chain: MeasurementChain,
     /// The reference velocities and cursor (its own pose is not used here).
     reference: ReferenceRobot,
     tick: u64,
@@ -185,7 +219,10 @@ impl Simulation {
         }
         plant.validate_reserved()?;
         let reference = ReferenceRobot::new(&scenario.trajectory);
-        Ok(Self { cfg, scenario: *scenario, schedule, plant, ctrl, reference, tick: 0, t: 0.0, dt })
+        let c = &cfg.controller;
+        let mut chain = MeasurementChain::new(&cfg.sensors, &c.rates, dt, &c.nominal.robot, p, cfg.seed)?;
+        chain.reset(&plant.state(), plant.heading_trig());
+        Ok(Self { cfg, scenario: *scenario, schedule, plant, ctrl, chain, reference, tick: 0, t: 0.0, dt })
     }
 
     /// Advances one base tick and returns its record.
@@ -198,13 +235,13 @@ impl Simulation {
         let refs = self.reference.now;
         let reference = self.plant.companion();
         let pose_ref = reference.pose;
-        let sig = self.ctrl.update_with_trig(
-            &Measurement::from(&st),
-            self.plant.heading_trig(),
-            &pose_ref,
-            reference.trig,
-            &refs,
-        );
+        let (m, trig) = if self.chain.is_ideal() {
+            (Measurement::from(&st), self.plant.heading_trig())
+        } else {
+            let s = self.chain.sample(&st, self.plant.heading_trig(), self.plant.wheel_increments());
+            (s.m, s.trig)
+        };
+        let sig = self.ctrl.update_with_trig(&m, trig, &pose_ref, reference.trig, &refs);
         let rec = Record {
             tick: self.tick,
             t,
@@ -221,19 +258,26 @@ impl Simulation {
             u: sig.u,
             saturation: sig.saturation,
             fault: sig.fault,
+            measured: m,
         };
         self.tick = self.tick.wrapping_add(1);
         // Through i64 (one instruction on x86-64, u64 takes a branchy sequence): exact for every
         // tick below 2⁶³, i.e. for 5.8 million years at 50 kHz; saturated beyond.
         self.t = self.tick.min(i64::MAX as u64) as i64 as f64 * self.dt;
         let (ds, dphi) = self.reference.next_arc(&self.scenario.trajectory, self.t, self.dt);
-        self.plant.step_with(sig.u, ds, dphi);
+        let u = if self.chain.is_ideal() {
+            rec.u
+        } else {
+            self.chain.actuate(Command { u: rec.u, duty: rec.u }).u
+        };
+        self.plant.step_with(u, ds, dphi);
         rec
     }
 
     /// Back to t = 0 with the initial state.
     pub fn reset(&mut self) {
         self.plant.reset(self.cfg.initial_pose);
+        self.chain.reset(&self.plant.state(), self.plant.heading_trig());
         self.ctrl.reset();
         self.schedule.rewind();
         self.reference = ReferenceRobot::new(&self.scenario.trajectory);
@@ -279,5 +323,10 @@ impl Simulation {
     /// The controller.
     pub fn controller(&self) -> &Controller {
         &self.ctrl
+    }
+
+    /// The measurement chain.
+    pub fn sensors(&self) -> &MeasurementChain {
+        &self.chain
     }
 }

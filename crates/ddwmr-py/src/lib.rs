@@ -5,7 +5,7 @@
 //!
 //! One module per topic: [`errors`] (the one mapping of core errors), [`conversions`] (Python
 //! value classes to core types), [`validation`], [`simulation`], [`plant`], [`laws`],
-//! [`metrics`], [`power_stage`], [`realtime`]; [`gil`] holds the one helper that releases the GIL for long work.
+//! [`metrics`], [`power_stage`], [`sensors`], [`realtime`]; [`gil`] holds the one helper that releases the GIL for long work.
 
 mod conversions;
 mod errors;
@@ -15,6 +15,7 @@ mod metrics;
 mod plant;
 mod power_stage;
 mod realtime;
+mod sensors;
 mod simulation;
 mod validation;
 
@@ -37,6 +38,8 @@ mod _ddwmr {
     use super::plant::Plant;
     #[pymodule_export]
     use super::power_stage::check_power_stage;
+    #[pymodule_export]
+    use super::sensors::{check_adc, check_sensors};
     #[pymodule_export]
     use super::simulation::{decimate, Record, Simulation};
     #[pymodule_export]

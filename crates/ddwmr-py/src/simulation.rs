@@ -15,10 +15,13 @@ use crate::errors::{config_err, parse_name};
 use crate::gil::detached;
 use crate::metrics::metrics_dict;
 
-/// Names of the closed-loop trace signals, in [`values`] order.
-pub(crate) const SIGNALS: [&str; 24] = core_::Record::SIGNALS;
+/// Number of closed-loop trace signals.
+const N: usize = core_::Record::SIGNALS.len();
 
-fn values(r: &core_::Record) -> [f64; 24] {
+/// Names of the closed-loop trace signals, in [`values`] order.
+pub(crate) const SIGNALS: [&str; N] = core_::Record::SIGNALS;
+
+fn values(r: &core_::Record) -> [f64; N] {
     r.values()
 }
 
@@ -65,6 +68,11 @@ getters! {
     v_r => |r| r.v[0]; v_l => |r| r.v[1]; v_r_ref => |r| r.v_ref[0]; v_l_ref => |r| r.v_ref[1];
     i_r => |r| r.i[0]; i_l => |r| r.i[1]; ia_r => |r| r.ia[0]; ia_l => |r| r.ia[1];
     u_r => |r| r.u[0]; u_l => |r| r.u[1];
+    x_meas => |r| r.measured.pose.x; y_meas => |r| r.measured.pose.y;
+    phi_meas => |r| r.measured.pose.phi;
+    omega_r_meas => |r| r.measured.omega[0]; omega_l_meas => |r| r.measured.omega[1];
+    v_r_meas => |r| r.measured.v[0]; v_l_meas => |r| r.measured.v[1];
+    i_r_meas => |r| r.measured.i[0]; i_l_meas => |r| r.measured.i[1];
 }
 
 pub(crate) fn to_dict<'py>(
@@ -90,7 +98,7 @@ pub(crate) struct Simulation {
 #[pymethods]
 impl Simulation {
     #[new]
-    #[pyo3(signature = (controller, scenario, params, gains, plant, rate_hz, initial_pose, truth=None, td=None, omega_ref_dot="dirty", rates_hz=None, metrics_from=2.0, power_stage=None))]
+    #[pyo3(signature = (controller, scenario, params, gains, plant, rate_hz, initial_pose, truth=None, td=None, omega_ref_dot="dirty", rates_hz=None, metrics_from=2.0, power_stage=None, sensors=None, seed=0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         controller: &str,
@@ -106,6 +114,8 @@ impl Simulation {
         rates_hz: Option<(f64, f64, f64)>,
         metrics_from: f64,
         power_stage: Option<&Bound<'_, PyAny>>,
+        sensors: Option<&Bound<'_, PyAny>>,
+        seed: u64,
     ) -> PyResult<Self> {
         let py = scenario.py();
         let mut sc_cfg = SimConfig::default();
@@ -130,6 +140,8 @@ impl Simulation {
         };
         sc_cfg.plant = plant_model(py, plant)?;
         sc_cfg.power_stage = crate::power_stage::optional(power_stage)?;
+        sc_cfg.sensors = crate::sensors::optional(sensors)?;
+        sc_cfg.seed = seed;
         sc_cfg.initial_pose = pose_from("initial_pose", initial_pose)?;
         let sc = scenario_from(scenario)?;
         let sim = core_::Simulation::new(sc_cfg, &sc).map_err(config_err)?;
@@ -171,8 +183,8 @@ impl Simulation {
                     }
                 }
                 if let Some(duty) = window.close(r.u, k + 1 == n) {
-                    cols[24].push(duty[0]);
-                    cols[25].push(duty[1]);
+                    cols[N].push(duty[0]);
+                    cols[N + 1].push(duty[1]);
                 }
             }
             cols

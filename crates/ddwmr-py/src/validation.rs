@@ -87,6 +87,7 @@ pub(crate) fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("paper_segments", segs)?;
     d.set_item("td", DerivativeConfig::default().td)?;
     crate::power_stage::add_defaults(&d)?;
+    crate::sensors::add_defaults(&d)?;
     Ok(d)
 }
 
@@ -104,7 +105,7 @@ pub(crate) fn builtin_events(
 /// The option names every front end accepts, from the core (`BUILTIN_SCENARIOS`,
 /// `CONTROLLERS`, `PLANTS`, `OMEGA_REF_DOT`, `QUANTITIES`, `CONVERTERS`) and the stable
 /// identifiers of `ConfigError.reason` (`REASONS`).
-pub(crate) fn names() -> [(&'static str, &'static [&'static str]); 8] {
+pub(crate) fn names() -> [(&'static str, &'static [&'static str]); 11] {
     [
         ("BUILTIN_SCENARIOS", &core_::scenario::BUILTIN),
         ("CONTROLLERS", ControllerKind::NAMES),
@@ -113,6 +114,9 @@ pub(crate) fn names() -> [(&'static str, &'static [&'static str]); 8] {
         ("QUANTITIES", Quantity::NAMES),
         ("CONVERTERS", Converter::NAMES),
         ("RECTIFIERS", ddwmr_core::Rectifier::NAMES),
+        ("POSE_SOURCES", ddwmr_core::PoseSource::NAMES),
+        ("SPEED_SOURCES", ddwmr_core::SpeedSource::NAMES),
+        ("MOUNTS", ddwmr_core::Mount::NAMES),
         ("REASONS", &Reason::IDS),
     ]
 }

@@ -45,6 +45,9 @@ pub struct PlantState {
     pub ia: [f64; 2],
     /// Wheel speeds ω_j, rad/s.
     pub omega: [f64; 2],
+    /// Wheel angles θ_j, rad: the sum of every step's exact increment Δθ_j = ∫ω_j dt since
+    /// construction or reset (what an ideal encoder reads; positive forward).
+    pub theta: [f64; 2],
 }
 
 /// Load scales per wheel whose discretisation [`Plant::reserve_load_scale`] precomputes.
@@ -97,6 +100,10 @@ pub struct Plant {
     out: [PerWheel; 2],
     /// The diode stage's tables and counters; `None` for a synchronous stage.
     diode: Option<DiodeState>,
+    /// Wheel angles θ_j (rad), the running sum of `dtheta`.
+    theta: PerWheel,
+    /// The last step's exact wheel-angle increments Δθ_j = ∫ω_j dt (rad; 0 before the first).
+    dtheta: PerWheel,
     r_scale: [f64; 2],
     e_scale: [f64; 2],
     /// Supply voltage actually applied, E_j·scale_j, V.
@@ -179,6 +186,8 @@ impl Plant {
             stage,
             out: [PerWheel::splat(1.0), PerWheel::splat(0.0)],
             diode: None,
+            theta: PerWheel::default(),
+            dtheta: PerWheel::default(),
             r_scale: [1.0; 2],
             e_scale: [1.0; 2],
             e_now: [params.buck[0].e, params.buck[1].e],
@@ -442,6 +451,8 @@ impl Plant {
         for x in &mut self.x {
             *x = x.flush_tiny();
         }
+        self.dtheta = PerWheel([dr, dl]);
+        self.theta += self.dtheta;
         (self.half_r * (dr + dl), self.r_over_2l * (dr - dl))
     }
 
@@ -458,7 +469,14 @@ impl Plant {
         let [i, v, ia, omega] = self.x;
         let pose = Pose::new(self.poses.x.0[0], self.poses.y.0[0], self.poses.phi.0[0]);
         let out = if self.stage.esr == 0.0 { v.0 } else { (self.out[0] * v + self.out[1] * (i - ia)).0 };
-        PlantState { pose, i: i.0, v: out, vc: v.0, ia: ia.0, omega: omega.0 }
+        PlantState { pose, i: i.0, v: out, vc: v.0, ia: ia.0, omega: omega.0, theta: self.theta.0 }
+    }
+
+    /// The last step's exact wheel-angle increments Δθ_j = ∫ω_j dt over the tick, rad (0 before
+    /// the first step and after a reset): the arcs the pose moved along.
+    #[inline]
+    pub fn wheel_increments(&self) -> [f64; 2] {
+        self.dtheta.0
     }
 
     /// Sets both wheels' states (index 0 = right): inductor currents `i` (A), capacitor voltages
@@ -491,6 +509,8 @@ impl Plant {
     /// Back to rest at `pose` with nominal R and E (the diode stage's counters restart).
     pub fn reset(&mut self, pose: Pose) {
         self.x = [PerWheel::default(); 4];
+        self.theta = PerWheel::default();
+        self.dtheta = PerWheel::default();
         self.poses = PosePair::new(pose, Pose::default());
         self.set_scales([1.0; 2], [1.0; 2]);
         if let Some(d) = self.diode.as_mut() {
