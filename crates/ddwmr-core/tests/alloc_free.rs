@@ -2,12 +2,14 @@
 //! and full 16.8 s runs of both hierarchies on all built-in scenarios (including the events'
 //! rediscretisations) must leave the count unchanged after construction; with the ideal power
 //! stage and with the prototype's diode stage (event location in discontinuous conduction,
-//! PWM pulses through the duty drive, a load nobody reserved).
+//! PWM pulses through the duty drive, a load nobody reserved); and with everything on: the
+//! prototype's measurement chain (delays, encoders, odometry, noisy ADCs) and its diode stage,
+//! through the `Simulation` and through `PlantIo`.
 //! Own binary (harness = false) so no test-harness thread allocates concurrently.
 
 use ddwmr_alloc_count::{allocations, assert_installed, Counting};
 use ddwmr_core::runtime::io::{Actuators, Command, Drive, PlantIo, Sensors};
-use ddwmr_core::{ControllerKind, MetricsAccumulator, PowerStage, Scenario, SimConfig, Simulation};
+use ddwmr_core::{ControllerKind, MetricsAccumulator, PowerStage, Scenario, SensorConfig, SimConfig, Simulation};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -17,12 +19,19 @@ fn main() {
     assert_installed();
 
     let mut checked = 0;
-    for (stage_name, stage) in [("ideal", PowerStage::ideal()), ("prototype", PowerStage::prototype())] {
+    let hardware = [
+        ("ideal", PowerStage::ideal(), SensorConfig::ideal()),
+        ("prototype stage", PowerStage::prototype(), SensorConfig::ideal()),
+        ("everything on", PowerStage::prototype(), SensorConfig::prototype()),
+    ];
+    for (stage_name, stage, sensors) in hardware {
         for name in ddwmr_core::scenario::BUILTIN {
             let scenario = Scenario::builtin(name).expect("built-in");
             for kind in [ControllerKind::Switched, ControllerKind::Average] {
                 let mut cfg = SimConfig::paper(kind, 50_000.0);
                 cfg.power_stage = stage;
+                cfg.sensors = sensors;
+                cfg.seed = 42;
                 let mut sim = Simulation::new(cfg, &scenario).expect("valid");
                 let mut acc = MetricsAccumulator::new(2.0);
                 let n = sim.ticks_for(16.8);
@@ -52,6 +61,7 @@ fn main() {
     // load change to a scale nobody reserved (its tables computed in the step).
     let mut cfg = SimConfig::paper(ControllerKind::Average, 50_000.0);
     cfg.power_stage = PowerStage::prototype();
+    cfg.sensors = SensorConfig::prototype();
     let mut io = PlantIo::new(&cfg, &Scenario::load_steps()).expect("valid").with_drive(Drive::Duty);
     let start = allocations();
     for k in 0..200_000u32 {
@@ -70,6 +80,9 @@ fn main() {
     let allocated = allocations() - start;
     assert_eq!(allocated, 0, "unreserved load: {allocated} allocations");
     checked += 2;
-    println!("alloc_free: 12 runs x 840000 steps (ideal and prototype stage), duty drive, unreserved load: 0 allocations");
+    println!(
+        "alloc_free: 18 runs x 840000 steps (ideal, prototype stage, everything on), duty drive with the \
+         prototype sensors, unreserved load: 0 allocations"
+    );
     println!("{checked} passed, 0 failed");
 }

@@ -3,15 +3,22 @@
 //! (`cargo build -p ddwmr-nostd-check --release`) fails with a duplicate `panic_impl` lang item.
 #![no_std]
 
-use ddwmr_core::{ControllerKind, Scenario, SimConfig, Simulation};
+use ddwmr_core::{ControllerKind, PowerStage, Scenario, SensorConfig, SimConfig, Simulation};
 
 /// Runs `ticks` steps of the switched (`average == 0`) or average hierarchy on the paper's
 /// nominal scenario at 50 kHz and returns the final x position in µm, or −1 on a configuration
-/// error.
+/// error. With `prototype != 0` the plant has the prototype's power stage and the controller its
+/// measurement chain (delays, encoders, odometry, noisy ADCs from a seeded generator).
 #[no_mangle]
-pub extern "C" fn ddwmr_nostd_run(ticks: u32, average: u32) -> i64 {
+pub extern "C" fn ddwmr_nostd_run(ticks: u32, average: u32, prototype: u32) -> i64 {
     let kind = if average == 0 { ControllerKind::Switched } else { ControllerKind::Average };
-    let Ok(mut sim) = Simulation::new(SimConfig::paper(kind, 50_000.0), &Scenario::nominal()) else {
+    let mut cfg = SimConfig::paper(kind, 50_000.0);
+    if prototype != 0 {
+        cfg.power_stage = PowerStage::prototype();
+        cfg.sensors = SensorConfig::prototype();
+        cfg.seed = u64::from(prototype);
+    }
+    let Ok(mut sim) = Simulation::new(cfg, &Scenario::nominal()) else {
         return -1;
     };
     let mut x = 0.0;

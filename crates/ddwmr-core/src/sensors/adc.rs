@@ -47,7 +47,7 @@ impl AdcChannel {
         finite(n[3], self.offset)?;
         non_negative(n[4], self.noise)?;
         let c = Coded::new(&self);
-        if !(c.step.is_finite() && c.step > 0.0 && c.inv_step.is_finite()) {
+        if self.bits > 0 && !(c.step.is_finite() && c.step > 0.0 && c.inv_step.is_finite()) {
             return Err(ConfigError::new(n[2], self.gain, Reason::OutOfRange));
         }
         Ok(self)

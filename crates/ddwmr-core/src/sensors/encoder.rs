@@ -48,7 +48,8 @@ impl Encoder {
         }
         positive("sensors.gear_ratio", self.gear_ratio)?;
         let n = self.counts_per_wheel_rev();
-        if !(n.is_finite() && n < 2f64.powi(40)) {
+        // Below 2⁴⁰ counts per revolution, counts stay exact in a double for 2¹³ revolutions.
+        if !(n.is_finite() && n < 1_099_511_627_776.0) {
             return Err(ConfigError::new("sensors.gear_ratio", self.gear_ratio, Reason::OutOfRange));
         }
         Ok(self)
