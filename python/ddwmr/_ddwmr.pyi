@@ -16,9 +16,11 @@ __all__ = [
     "BUILTIN_SCENARIOS",
     "CONTROLLERS",
     "CONVERTERS",
+    "MOUNTS",
     "OMEGA_REF_DOT",
     "PLANTS",
     "PLANT_SIGNALS",
+    "POSE_SOURCES",
     "QUANTITIES",
     "REASONS",
     "RECTIFIERS",
@@ -27,28 +29,34 @@ __all__ = [
     "RT_PACERS",
     "RT_POLICIES",
     "SIGNALS",
+    "SPEED_SOURCES",
     "ConfigError",
     "Plant",
     "Record",
     "Simulation",
     "__version__",
     "builtin_events",
+    "check_adc",
     "check_average_gains",
     "check_buck",
     "check_motor",
     "check_params",
     "check_power_stage",
     "check_scenario",
+    "check_sensors",
     "check_switched_gains",
     "check_trajectory",
     "compute_metrics",
     "decimate",
     "defaults",
+    "law_adc_read",
     "law_average_duty",
     "law_average_gains",
     "law_bezier_psi",
+    "law_encoder_counts",
     "law_flatness_gains",
     "law_flatness_voltage",
+    "law_gaussian",
     "law_kinematic_errors",
     "law_sigma_delta",
     "law_switched_current_ref",
@@ -73,6 +81,9 @@ OMEGA_REF_DOT: tuple[str, ...]
 QUANTITIES: tuple[str, ...]
 CONVERTERS: tuple[str, ...]
 RECTIFIERS: tuple[str, ...]
+POSE_SOURCES: tuple[str, ...]
+SPEED_SOURCES: tuple[str, ...]
+MOUNTS: tuple[str, ...]
 REASONS: tuple[str, ...]
 
 class ConfigError(ValueError):
@@ -146,6 +157,24 @@ class Record:
     def u_r(self) -> float: ...
     @property
     def u_l(self) -> float: ...
+    @property
+    def x_meas(self) -> float: ...
+    @property
+    def y_meas(self) -> float: ...
+    @property
+    def phi_meas(self) -> float: ...
+    @property
+    def omega_r_meas(self) -> float: ...
+    @property
+    def omega_l_meas(self) -> float: ...
+    @property
+    def v_r_meas(self) -> float: ...
+    @property
+    def v_l_meas(self) -> float: ...
+    @property
+    def i_r_meas(self) -> float: ...
+    @property
+    def i_l_meas(self) -> float: ...
     def as_dict(self) -> dict[str, float]: ...
 
 @disjoint_base
@@ -165,6 +194,8 @@ class Simulation:
         rates_hz: tuple[float, float, float] | None = None,
         metrics_from: float = 2.0,
         power_stage: Any | None = None,
+        sensors: Any | None = None,
+        seed: int = 0,
     ) -> Self: ...
     def step(self) -> Record: ...
     def run(
@@ -220,6 +251,8 @@ def check_average_gains(obj: Any) -> tuple[float, float, float, float, float]: .
 def check_trajectory(obj: Any) -> float: ...
 def check_scenario(obj: Any) -> None: ...
 def check_power_stage(obj: Any) -> None: ...
+def check_sensors(obj: Any) -> None: ...
+def check_adc(obj: Any) -> None: ...
 def defaults() -> dict[str, Any]: ...
 def builtin_events(name: str) -> list[tuple[float, str, float, str]]: ...
 def decimate(trace: Mapping[str, _F64], every: int) -> dict[str, _F64]: ...
@@ -250,6 +283,11 @@ def law_flatness_gains(zeta1: _F64, wn1: _F64) -> tuple[_F64, _F64]: ...
 def law_sigma_delta(u_av: _F64, state: float = 0.0) -> tuple[_F64, float]: ...
 def law_bezier_psi(t: _F64, t0: float, t1: float) -> _F64: ...
 def law_trajectory_eval(trajectory: Any, t: _F64) -> tuple[_F64, _F64, _F64, _F64]: ...
+def law_encoder_counts(theta: _F64, counts_per_rev: int, mount: str, gear_ratio: float) -> tuple[_F64, float]: ...
+def law_adc_read(
+    x: _F64, n: _F64, bits: int, full_scale: float, gain: float, offset: float, noise: float
+) -> _F64: ...
+def law_gaussian(seed: int, count: int) -> _F64: ...
 def realtime_run(
     simulation: Simulation, rate_hz: float, seconds: float, policy: str = "skip", catch_up_max: int = 16,
     watchdog_s: float = 0.005, latency_bin_ns: int = 1000, compute_bin_ns: int = 100, privileges: bool = True,

@@ -129,7 +129,38 @@ def sigma_delta(u_av: ArrayLike, state: float = 0.0) -> tuple[F64, float]:
     return u, s
 
 
+# --------------------------------------------------------------------------- the measurement chain
+
+
+def encoder_counts(theta: ArrayLike, *, counts_per_rev: int, mount: str = "motor",
+                   gear_ratio: float = 30.0) -> tuple[F64, float]:
+    """Encoder counts ⌊θ·N/(2π)⌋ of wheel angles θ [rad] (N counts per wheel revolution:
+    ``counts_per_rev`` × ``gear_ratio`` on the "motor" shaft, ``counts_per_rev`` on the "wheel");
+    returns (counts, the angle of one count in rad). docs/model.md §9."""
+    arr = np.ascontiguousarray(np.asarray(theta, dtype=np.float64).reshape(-1))
+    counts, q = _ddwmr.law_encoder_counts(arr, int(counts_per_rev), mount, float(gear_ratio))
+    return np.asarray(counts).reshape(np.shape(theta)), float(q)
+
+
+def adc_read(x: ArrayLike, n: ArrayLike, *, bits: int, full_scale: float, gain: float,
+             offset: float = 0.0, noise: float = 0.0) -> F64:
+    """What an ADC channel reads for true values ``x`` (SI) with standard normal samples ``n``:
+    round((x + offset + noise·n)/q)·q, q = 2·full_scale/(gain·2^bits), saturated at the codes
+    (``bits = 0``: not quantised). docs/model.md §9."""
+    args = (int(bits), float(full_scale), float(gain), float(offset), float(noise))
+    return _elementwise(lambda a, b: _ddwmr.law_adc_read(a, b, *args), (x, n))  # type: ignore[no-any-return]
+
+
+def gaussian(seed: int, count: int) -> F64:
+    """The first ``count`` standard normal samples of the measurement-noise generator seeded
+    with ``seed`` (Xoshiro256++ through Box–Muller, as the chain draws them)."""
+    return np.asarray(_ddwmr.law_gaussian(int(seed), int(count)))
+
+
 __all__ = [
+    "adc_read",
+    "encoder_counts",
+    "gaussian",
     "bezier_psi",
     "paper_reference",
     "trajectory_eval",

@@ -9,7 +9,9 @@
 
 use ddwmr_alloc_count::{allocations, assert_installed, Counting};
 use ddwmr_core::runtime::io::{Actuators, Command, Drive, PlantIo, Sensors};
-use ddwmr_core::{ControllerKind, MetricsAccumulator, PowerStage, Scenario, SensorConfig, SimConfig, Simulation};
+use ddwmr_core::{
+    ControllerKind, MetricsAccumulator, PowerStage, Scenario, SensorConfig, SimConfig, Simulation,
+};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;

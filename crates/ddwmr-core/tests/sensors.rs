@@ -127,10 +127,8 @@ fn the_paper_runs_with_the_prototype_hardware_stay_fault_free() {
     for name in ddwmr_core::scenario::BUILTIN {
         let scenario = Scenario::builtin(name).unwrap();
         for kind in [ControllerKind::Switched, ControllerKind::Average] {
-            let cfg = SimConfig {
-                power_stage: PowerStage::prototype(),
-                ..with(SensorConfig::prototype(), kind)
-            };
+            let cfg =
+                SimConfig { power_stage: PowerStage::prototype(), ..with(SensorConfig::prototype(), kind) };
             let mut sim = Simulation::new(cfg, &scenario).unwrap();
             let mut acc = MetricsAccumulator::new(2.0);
             let mut worst_v: f64 = 0.0;

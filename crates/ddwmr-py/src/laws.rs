@@ -241,3 +241,57 @@ pub(crate) fn law_sigma_delta<'py>(
     let out: Vec<f64> = s.iter().map(|&d| m.step(d)).collect();
     Ok((PyArray1::from_vec(py, out), m.state()))
 }
+
+/// Encoder counts ⌊θ·N/(2π)⌋ of wheel angles `theta` (rad) for an encoder of `counts_per_rev`
+/// counts per revolution of its shaft on `mount` ("motor": behind the `gear_ratio` gearbox, or
+/// "wheel"); returns (counts, one count's angle in rad). The core's counter.
+#[pyfunction]
+pub(crate) fn law_encoder_counts<'py>(
+    py: Python<'py>,
+    theta: PyReadonlyArray1<'py, f64>,
+    counts_per_rev: u32,
+    mount: &str,
+    gear_ratio: f64,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, f64)> {
+    use ddwmr_core::sensors::{Counters, Encoder};
+    let mount = crate::errors::parse_name(py, mount)?;
+    let e = Encoder { counts_per_rev, mount, gear_ratio }.validated().map_err(config_err)?;
+    let c = Counters::new(Some(&e));
+    let s = theta.as_slice().map_err(|_| PyValueError::new_err("theta must be contiguous"))?;
+    let out = s.iter().map(|&t| c.counts(core_::wheels::PerWheel::splat(t)).0[0]).collect();
+    Ok((PyArray1::from_vec(py, out), c.per_count()))
+}
+
+/// What an ADC channel (`bits`, ±`full_scale` V, `gain`, `offset`, σ = `noise`) reads for true
+/// values `x` with standard normal samples `n`. The core's channel.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn law_adc_read<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArray1<'py, f64>,
+    n: PyReadonlyArray1<'py, f64>,
+    bits: u32,
+    full_scale: f64,
+    gain: f64,
+    offset: f64,
+    noise: f64,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    use ddwmr_core::sensors::adc::{AdcChannel, Coded, Which};
+    let ch =
+        AdcChannel { bits, full_scale, gain, offset, noise }.validated(Which::Channel).map_err(config_err)?;
+    let c = Coded::new(&ch);
+    map1(py, [x, n], |[x, n]| c.read(x, n))
+}
+
+/// `count` standard normal samples of the measurement noise generator seeded with `seed`
+/// (pairs in order, as the chain draws them).
+#[pyfunction]
+pub(crate) fn law_gaussian<'py>(py: Python<'py>, seed: u64, count: usize) -> Bound<'py, PyArray1<f64>> {
+    let mut g = ddwmr_core::sensors::Gaussian::new(seed);
+    let mut out = Vec::with_capacity(count + 1);
+    while out.len() < count {
+        out.extend(g.pair());
+    }
+    out.truncate(count);
+    PyArray1::from_vec(py, out)
+}

@@ -28,9 +28,9 @@ mod _ddwmr {
     use super::errors::ConfigError;
     #[pymodule_export]
     use super::laws::{
-        law_average_duty, law_average_gains, law_bezier_psi, law_flatness_gains, law_flatness_voltage,
-        law_kinematic_errors, law_sigma_delta, law_switched_current_ref, law_switched_u, law_trajectory_eval,
-        law_wheel_speed_refs,
+        law_adc_read, law_average_duty, law_average_gains, law_bezier_psi, law_encoder_counts,
+        law_flatness_gains, law_flatness_voltage, law_gaussian, law_kinematic_errors, law_sigma_delta,
+        law_switched_current_ref, law_switched_u, law_trajectory_eval, law_wheel_speed_refs,
     };
     #[pymodule_export]
     use super::metrics::compute_metrics;

@@ -14,13 +14,15 @@ use crate::errors::config_err;
 use crate::gil::detached;
 use crate::simulation::to_dict;
 
-pub(crate) const PLANT_SIGNALS: [&str; 14] =
-    ["t", "x", "y", "phi", "omega_r", "omega_l", "v_r", "v_l", "i_r", "i_l", "ia_r", "ia_l", "vc_r", "vc_l"];
+pub(crate) const PLANT_SIGNALS: [&str; 16] = [
+    "t", "x", "y", "phi", "omega_r", "omega_l", "v_r", "v_l", "i_r", "i_l", "ia_r", "ia_l", "vc_r", "vc_l",
+    "theta_r", "theta_l",
+];
 
-fn plant_values(t: f64, s: &core_::PlantState) -> [f64; 14] {
+fn plant_values(t: f64, s: &core_::PlantState) -> [f64; 16] {
     [
         t, s.pose.x, s.pose.y, s.pose.phi, s.omega[0], s.omega[1], s.v[0], s.v[1], s.i[0], s.i[1], s.ia[0],
-        s.ia[1], s.vc[0], s.vc[1],
+        s.ia[1], s.vc[0], s.vc[1], s.theta[0], s.theta[1],
     ]
 }
 

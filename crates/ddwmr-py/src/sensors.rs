@@ -42,14 +42,17 @@ fn adc_from(obj: &Bound<'_, PyAny>, which: Which) -> PyResult<Option<AdcChannel>
 pub(crate) fn sensors_from(obj: &Bound<'_, PyAny>) -> PyResult<SensorConfig> {
     let py = obj.py();
     let name = |a: &str| -> PyResult<String> { obj.getattr(a)?.extract::<String>() };
-    let cpr = obj.getattr("counts_per_rev")?;
-    let encoder = if cpr.is_none() {
+    // Mount and gear ratio are checked even without an encoder: nothing given is ignored.
+    let mount = parse_name::<Mount>(py, &name("mount")?)?;
+    let gear_ratio = attr(obj, "gear_ratio")?;
+    ddwmr_core::error::positive("sensors.gear_ratio", gear_ratio).map_err(config_err)?;
+    let encoder = if obj.getattr("counts_per_rev")?.is_none() {
         None
     } else {
         Some(Encoder {
             counts_per_rev: count(obj, "counts_per_rev", "sensors.counts_per_rev")?,
-            mount: parse_name::<Mount>(py, &name("mount")?)?,
-            gear_ratio: attr(obj, "gear_ratio")?,
+            mount,
+            gear_ratio,
         })
     };
     let cfg = SensorConfig {
