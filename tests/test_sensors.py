@@ -163,3 +163,66 @@ def test_presets_come_from_the_core() -> None:
     tr = _sim(p).run(steps=10)
     for k in ("x", "y", "phi", "omega_r", "omega_l", "v_r", "v_l", "i_r", "i_l"):
         assert f"{k}_meas" in tr
+
+
+# --------------------------------------------------------------------------- [sensors] in TOML
+
+MINIMAL = '[trajectory]\npreset = "paper"\n'
+
+
+def _build(tmp_path: object, text: str) -> object:
+    from pathlib import Path
+
+    from ddwmr import scenario_file as sf
+
+    path = Path(str(tmp_path)) / "x.toml"
+    path.write_text(text, encoding="utf-8")
+    return sf.build(sf.load(path))
+
+
+def test_sensors_table_is_a_preset_plus_overrides(tmp_path: object) -> None:
+    text = 'seed = 4\n' + MINIMAL + '[sensors]\npreset = "prototype"\nspeed_filter = 0\nadc_i = false\n' \
+        "counts_per_rev = 2000\n[sensors.adc_v]\nnoise = 0.01\n"
+    built = _build(tmp_path, text)
+    proto = ddwmr.Sensors.prototype()
+    assert proto.adc_v is not None
+    want = proto.replace(speed_filter=0.0, adc_i=None, counts_per_rev=2000, adc_v=proto.adc_v.replace(noise=0.01))
+    assert built.options == {"seed": 4, "sensors": want}  # type: ignore[attr-defined]
+    # A channel the preset lacks starts from AdcChannel's defaults.
+    built = _build(tmp_path, MINIMAL + "[sensors]\nadc_i = {bits = 12, gain = 0.1}\n")
+    assert built.options["sensors"] == ddwmr.Sensors(adc_i=ddwmr.AdcChannel(bits=12, gain=0.1))  # type: ignore[attr-defined]
+    # The file's run is the one the options give.
+    from ddwmr import scenario_file as sf
+
+    a = sf.make_simulation(_build(tmp_path, 'seed = 7\n' + MINIMAL + '[sensors]\npreset = "prototype"\n'),  # type: ignore[arg-type]
+                           "switched").run(steps=3_000)
+    b = ddwmr.Simulation(sensors=ddwmr.Sensors.prototype(), seed=7).run(steps=3_000)
+    assert all(np.array_equal(a[k], b[k]) for k in a)
+
+
+@pytest.mark.parametrize(("text", "key", "fragment"), [
+    ("[sensors]\nsample_delay = 16\n", "sensors.sample_delay", "integer from 0 to 15, got 16"),
+    ("[sensors]\nactuation_delay = 0.5\n", "sensors.actuation_delay", "got 0.5"),
+    ('[sensors]\npose = "gps"\n', "sensors.pose", '"truth", "odometry"'),
+    ('[sensors]\nspeed = "tacho"\n', "sensors.speed", '"truth", "encoder"'),
+    ('[sensors]\nmount = "axle"\n', "sensors.mount", '"motor", "wheel"'),
+    ("[sensors]\ncounts_per_rev = 0\n", "sensors.counts_per_rev", "got 0"),
+    ("[sensors]\ngear_ratio = -30\n", "sensors.gear_ratio", "positive number"),
+    ("[sensors]\nspeed_filter = -1\n", "sensors.speed_filter", ">= 0"),
+    ("[sensors]\nadc_v = true\n", "sensors.adc_v", "or false"),
+    ("[sensors.adc_v]\nnois = 1\n", "sensors.adc_v.nois", "did you mean 'noise'"),
+    ("[sensors.adc_i]\nbits = 40\n", "sensors.adc_i.bits", "from 0 to 32"),
+    ("[sensors.adc_i]\ngain = 1e-320\n", "sensors.adc_i.gain", "out of range"),
+    ('[sensors]\nprest = "ideal"\n', "sensors.prest", "did you mean 'preset'"),
+    ("[sensors]\ngear_ratio = 1e300\ncounts_per_rev = 4000\n", "sensors.gear_ratio", "out of range"),
+    ("seed = -1\n", "seed", "integer from 0"),
+])
+def test_sensors_table_errors_name_the_key(tmp_path: object, text: str, key: str, fragment: str) -> None:
+    from ddwmr import scenario_file as sf
+
+    head, _, rest = text.partition("[")
+    body = head + MINIMAL + ("[" + rest if rest else "")
+    with pytest.raises(sf.ScenarioFileError) as e:
+        _build(tmp_path, body)
+    assert e.value.key == key, str(e.value)
+    assert fragment in str(e.value), str(e.value)

@@ -25,6 +25,7 @@ from typing import Any, Literal, cast
 
 from . import _ddwmr
 from .config import (
+    AdcChannel,
     AverageGains,
     ConfigError,
     ConverterName,
@@ -33,6 +34,7 @@ from .config import (
     PowerStage,
     Quantity,
     Scenario,
+    Sensors,
     SwitchedGains,
     Trajectory,
 )
@@ -71,6 +73,19 @@ RECTIFIERS: tuple[str, ...] = _ddwmr.RECTIFIERS
 # Non-ideal components of [power_stage]; the names of ddwmr.PowerStage's fields (all >= 0).
 POWER_STAGE_VALUES: tuple[str, ...] = ("R_on", "V_F", "R_D", "DCR", "ESR", "V_F_body", "R_D_body")
 POWER_STAGE_KEYS: tuple[str, ...] = ("preset", "rectifier", *POWER_STAGE_VALUES)
+SENSORS_PRESETS: tuple[str, ...] = ("ideal", "prototype")
+POSE_SOURCES: tuple[str, ...] = _ddwmr.POSE_SOURCES
+SPEED_SOURCES: tuple[str, ...] = _ddwmr.SPEED_SOURCES
+MOUNTS: tuple[str, ...] = _ddwmr.MOUNTS
+# [sensors]: the preset, then the names of ddwmr.Sensors' fields; [sensors.adc_v] and
+# [sensors.adc_i] take ddwmr.AdcChannel's.
+SENSORS_KEYS: tuple[str, ...] = (
+    "preset", "sample_delay", "actuation_delay", "counts_per_rev", "mount", "gear_ratio", "speed",
+    "speed_filter", "pose", "adc_v", "adc_i",
+)
+ADC_KEYS: tuple[str, ...] = ("bits", "full_scale", "gain", "offset", "noise")
+MAX_DELAY_TICKS = 15
+MAX_ADC_BITS = 32
 DEFAULT_RATE_HZ = 50_000
 
 # Parameter names per override table; they mirror the keyword arguments of
@@ -106,6 +121,8 @@ TOP_KEYS: tuple[str, ...] = (
     "params",
     "gains",
     "power_stage",
+    "sensors",
+    "seed",
 )
 EVENT_KEYS: tuple[str, ...] = ("t", "quantity", "scale", "converter")
 SEGMENT_LEN = 6  # (t0, t1, v0, v1, w0, w1)
@@ -161,6 +178,10 @@ class ScenarioSpec:
     gains: dict[str, dict[str, float]] = field(default_factory=dict)
     # [power_stage]: the preset and its overrides (None: no table, the ideal stage).
     power_stage: dict[str, object] | None = None
+    # [sensors]: the preset and its overrides (None: no table, ideal sensors); adc_v/adc_i are
+    # False (exact) or a dict of channel overrides.
+    sensors: dict[str, object] | None = None
+    seed: int | None = None
 
     @property
     def controllers(self) -> tuple[str, ...]:
@@ -175,6 +196,7 @@ class ScenarioSpec:
             "rates_hz": None if self.rates_hz is None else tuple(float(r) for r in self.rates_hz),
             "td": self.td,
             "omega_ref_dot": self.omega_ref_dot,
+            "seed": self.seed,
         }
         return {k: v for k, v in options.items() if v is not None}
 
@@ -224,6 +246,8 @@ def parse(doc: Mapping[str, Any], path: str, default_name: str = "custom") -> Sc
         param_parts=chk.parts(top.get("params", {}), "params"),
         gains=chk.gains(top.get("gains", {}), "gains"),
         power_stage=None if "power_stage" not in top else chk.power_stage(top["power_stage"], "power_stage"),
+        sensors=None if "sensors" not in top else chk.sensors(top["sensors"], "sensors"),
+        seed=None if "seed" not in top else chk.int_range(top["seed"], "seed", 0, 2**64 - 1),
     )
 
 
@@ -470,6 +494,54 @@ class _Checker:
                 out[k] = self.non_negative(tab[k], _join(key, k))
         return out
 
+    def int_range(self, value: object, key: str, lo: int, hi: int) -> int:
+        """An integer in [lo, hi] (an integral float such as 1e3 too, as for rates)."""
+        if isinstance(value, bool) or not isinstance(value, int | float) or (
+                isinstance(value, float) and not value.is_integer()) or not lo <= value <= hi:
+            raise self.fail(key, f"expected an integer from {lo} to {hi}, got {_describe(value)}")
+        return int(value)
+
+    def sensors(self, value: object, key: str) -> dict[str, object]:
+        """A preset (default "ideal") and overrides of ddwmr.Sensors' fields; `counts_per_rev`,
+        `adc_v` and `adc_i` may be `false` (exact angles / an exact channel)."""
+        tab = self.table(value, key, SENSORS_KEYS)
+        out: dict[str, object] = {
+            "preset": self.choice(tab.get("preset", "ideal"), _join(key, "preset"), SENSORS_PRESETS)
+        }
+        for k in ("sample_delay", "actuation_delay"):
+            if k in tab:
+                out[k] = self.int_range(tab[k], _join(key, k), 0, MAX_DELAY_TICKS)
+        if "counts_per_rev" in tab:
+            v = tab["counts_per_rev"]
+            out["counts_per_rev"] = None if v is False else self.int_range(v, _join(key, "counts_per_rev"), 1, 2**32 - 1)
+        for k, options in (("mount", MOUNTS), ("speed", SPEED_SOURCES), ("pose", POSE_SOURCES)):
+            if k in tab:
+                out[k] = self.choice(tab[k], _join(key, k), options)
+        if "gear_ratio" in tab:
+            out["gear_ratio"] = self.positive(tab["gear_ratio"], _join(key, "gear_ratio"))
+        if "speed_filter" in tab:
+            out["speed_filter"] = self.non_negative(tab["speed_filter"], _join(key, "speed_filter"))
+        for k in ("adc_v", "adc_i"):
+            if k in tab:
+                out[k] = False if tab[k] is False else self.adc(tab[k], _join(key, k))
+        return out
+
+    def adc(self, value: object, key: str) -> dict[str, float | int]:
+        if value is True:
+            raise self.fail(key, "expected a table of channel values or false (an exact channel), got true")
+        tab = self.table(value, key, ADC_KEYS)
+        out: dict[str, float | int] = {}
+        if "bits" in tab:
+            out["bits"] = self.int_range(tab["bits"], _join(key, "bits"), 0, MAX_ADC_BITS)
+        for k in ("full_scale", "gain"):
+            if k in tab:
+                out[k] = self.positive(tab[k], _join(key, k))
+        if "offset" in tab:
+            out["offset"] = self.number(tab["offset"], _join(key, "offset"))
+        if "noise" in tab:
+            out["noise"] = self.non_negative(tab["noise"], _join(key, "noise"))
+        return out
+
     def positive_table(self, value: object, key: str, names: Sequence[str]) -> dict[str, float]:
         tab = self.table(value, key, names)
         return {
@@ -536,6 +608,10 @@ def _file_key(context: str, param: str | None, index: int | None) -> str:
         return f"trajectory.segments[{index}]"
     if head == "power_stage":
         return param if leaf in POWER_STAGE_KEYS else "power_stage"
+    if head == "sensors":
+        return param
+    if head == "adc" and context.startswith("sensors.adc_"):
+        return f"{context}.{leaf}"
     return context
 
 
@@ -573,6 +649,8 @@ def build(spec: ScenarioSpec) -> BuiltScenario:
     options = dict(spec.simulation_options)
     if spec.power_stage is not None:
         options["power_stage"] = _build_power_stage(spec.power_stage, path)
+    if spec.sensors is not None:
+        options["sensors"] = _build_sensors(spec.sensors, path)
     return BuiltScenario(
         path=path,
         scenario=scenario,
@@ -592,6 +670,24 @@ def _build_power_stage(table: Mapping[str, object], path: str | None) -> PowerSt
     with _config_errors(path, "power_stage"):
         preset = PowerStage.prototype() if table["preset"] == "prototype" else PowerStage.ideal()
         return cast(PowerStage, preset.replace(**overrides))
+
+
+def _build_sensors(table: Mapping[str, object], path: str | None) -> Sensors:
+    with _config_errors(path, "sensors"):
+        preset = Sensors.prototype() if table["preset"] == "prototype" else Sensors.ideal()
+    changes: dict[str, object] = {k: v for k, v in table.items() if k not in ("preset", "adc_v", "adc_i")}
+    for key in ("adc_v", "adc_i"):
+        if key not in table:
+            continue
+        sub = table[key]
+        if sub is False:
+            changes[key] = None
+            continue
+        base = getattr(preset, key) or AdcChannel()
+        with _config_errors(path, f"sensors.{key}"):
+            changes[key] = base.replace(**cast(Mapping[str, Any], sub))
+    with _config_errors(path, "sensors"):
+        return cast(Sensors, preset.replace(**changes))
 
 
 def _build_params(spec: ScenarioSpec) -> Params | None:
