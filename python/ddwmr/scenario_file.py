@@ -512,8 +512,8 @@ class _Checker:
             if k in tab:
                 out[k] = self.int_range(tab[k], _join(key, k), 0, MAX_DELAY_TICKS)
         if "counts_per_rev" in tab:
-            v = tab["counts_per_rev"]
-            out["counts_per_rev"] = None if v is False else self.int_range(v, _join(key, "counts_per_rev"), 1, 2**32 - 1)
+            v, where = tab["counts_per_rev"], _join(key, "counts_per_rev")
+            out["counts_per_rev"] = None if v is False else self.int_range(v, where, 1, 2**32 - 1)
         for k, options in (("mount", MOUNTS), ("speed", SPEED_SOURCES), ("pose", POSE_SOURCES)):
             if k in tab:
                 out[k] = self.choice(tab[k], _join(key, k), options)
