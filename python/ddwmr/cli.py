@@ -149,8 +149,25 @@ def build_parser() -> argparse.ArgumentParser:
                           "switching, whose chaos moves single-run metrics by up to 2x). Report medians "
                           "and min-max ranges; 'better' only when the ranges are apart "
                           f"(default: {ENSEMBLE_DEFAULT}; 1: a single run, no ensemble)")
+    rep.add_argument("--hardware", choices=ex.HARDWARE, default="ideal",
+                     help="ideal: the controller reads the plant state, ideal converters (default); "
+                          "prototype: the paper's prototype, its sensors (encoders, odometry, 16-bit ADC, "
+                          "one-tick delay) and a diode power stage with losses (docs/model.md §9)")
     _common_options(rep, defaults=True)
     rep.set_defaults(func=cmd_reproduce)
+
+    abl = sub.add_parser("ablation", help="switched vs average under each of the prototype's non-idealities "
+                         "alone and all together; write ablation.md, ablation.json and ablation.png",
+                         description="Which of the prototype's non-idealities (delay, encoders, odometry, ADC "
+                         "noise, the diode stage in discontinuous conduction, losses) change the ranking of "
+                         "the two controllers, and by how much: every built-in scenario, both controllers, "
+                         "an ensemble of start poses per configuration (metrics only).")
+    abl.add_argument("--out", type=Path, default=Path("ddwmr-ablation"), metavar="DIR",
+                     help="output folder (default: ./ddwmr-ablation)")
+    abl.add_argument("--ensemble", type=_positive_int, default=ENSEMBLE_DEFAULT, metavar="N",
+                     help=f"runs per controller, scenario and configuration (default: {ENSEMBLE_DEFAULT})")
+    _common_options(abl, defaults=True)
+    abl.set_defaults(func=cmd_ablation)
 
     run = sub.add_parser("run", help="run one scenario (built-in name or TOML file) and print its metrics",
                          description="Run one scenario and print its metrics. Command-line "
@@ -327,7 +344,8 @@ def _ensemble_runs(name: str, results: Sequence[ex.Ensemble]) -> list[dict[str, 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)  # fail on a bad --out before minutes of simulation
-    built = [sf.builtin(n, plant=args.plant, rate_hz=args.rate, seconds=args.seconds)
+    hw = ex.hardware(args.hardware)
+    built = [ex.with_hardware(sf.builtin(n, plant=args.plant, rate_hz=args.rate, seconds=args.seconds), hw)
              for n in sf.BUILTIN_SCENARIOS]
     # Construct all six k = 0 simulations first, so a rejected rate fails before any run
     # (the other ensemble members differ only in the start pose).
@@ -342,12 +360,38 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         _plot({e.controller: e.first.plot for e in results}, b, figures[b.name])
         runs += _ensemble_runs(b.name, results)
     meta = _meta(built, args.seconds if args.seconds is not None else built[0].seconds)
+    if hw.name != "ideal":  # the ideal default writes exactly the files it always wrote
+        meta["hardware"] = hw.name
     if len(offsets) > 1:  # --ensemble 1 writes exactly the single-run files
         meta.update(ensemble_size=len(offsets), ensemble_offsets_m=offsets)
     write_metrics_json(out / "metrics.json", runs, meta)
     write_report_md(out / "report.md", runs, meta, figures)
     _progress(f"wrote {out / 'metrics.json'} and {out / 'report.md'}")
     sys.stdout.write(summary_table(runs, meta))
+    return 0
+
+
+def cmd_ablation(args: argparse.Namespace) -> int:
+    from ddwmr import ablation as ab  # matplotlib is imported only when plotting
+
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    built = [sf.builtin(n, plant=args.plant, rate_hz=args.rate, seconds=args.seconds) for n in sf.BUILTIN_SCENARIOS]
+    configs = ex.ablation()
+    for hw in configs:  # a rejected configuration fails before minutes of simulation
+        for b in built:
+            ex.simulation(ex.with_hardware(b, hw), b.controllers[0])
+    offsets = ex.ensemble_offsets(args.ensemble)
+    started = time.perf_counter()
+    rows = ex.run_ablation(built, offsets, configs, progress=lambda what: _progress(f"ablation: {what} ..."))
+    _progress(f"ablation: {len(configs)} configurations in {time.perf_counter() - started:.0f} s")
+    meta = _meta(built, args.seconds if args.seconds is not None else built[0].seconds)
+    meta.update(ensemble_size=len(offsets), ensemble_offsets_m=offsets)
+    ab.write_ablation_json(out / "ablation.json", rows, meta)
+    ab.plot_ablation(out / "ablation.png", rows)
+    ab.write_ablation_md(out / "ablation.md", rows, meta, out / "ablation.png")
+    _progress(f"wrote {out / 'ablation.md'}, {out / 'ablation.json'} and {out / 'ablation.png'}")
+    sys.stdout.write("\n".join(ab.table(rows)) + "\n")
     return 0
 
 

@@ -17,6 +17,11 @@ Ensembles (:func:`run_ensemble`): both closed loops are switched systems, chaoti
 ripple level, so run k of an ensemble starts :data:`ENSEMBLE_STEP_M` · k further along x
 (far below any physical tolerance); the spread of the members' metrics shows how much of a
 metric is that noise.
+
+Hardware realism (:class:`Hardware`, :func:`with_hardware`, :func:`ablation`,
+:func:`run_comparison`, :func:`run_ablation`): the same runs with the prototype's measurement
+chain and power stage (docs/model.md §9, docs/power-stage.md), or with each of their
+non-idealities alone, compared switched vs average by the same ensemble rule.
 """
 
 from __future__ import annotations
@@ -31,28 +36,37 @@ import numpy as np
 
 from . import _ddwmr
 from . import scenario_file as sf
-from .report import mask_empty_window
+from .config import PowerStage, Sensors
+from .report import Verdict, ensemble_summary, mask_empty_window, paper_verdict
 from .simulation import Simulation
 
 __all__ = [
     "CHUNK_STEPS",
     "ENSEMBLE_DEFAULT",
     "ENSEMBLE_STEP_M",
+    "HARDWARE",
     "METRICS_FROM_S",
     "PLOT_POINTS",
+    "AblationRow",
     "Ensemble",
+    "Hardware",
     "Metrics",
     "RunResult",
     "Sampling",
     "SamplingError",
+    "ablation",
     "ensemble_offsets",
+    "hardware",
     "metrics_of",
     "plan_sampling",
+    "run_ablation",
+    "run_comparison",
     "run_ensemble",
     "run_metrics",
     "run_sampled",
     "shifted",
     "simulation",
+    "with_hardware",
 ]
 
 PLOT_POINTS = 20_000  # per run: enough for a 1400 px wide panel, small enough to draw fast
@@ -247,3 +261,116 @@ def run_ensemble(built: sf.BuiltScenario, controller: str, sampling: Sampling, o
     members = [full.metrics]
     members += [member_metrics(built, controller, dx, sampling.total_steps) for dx in offsets[1:]]
     return Ensemble(controller, full, members)
+
+
+# --------------------------------------------------------------------------- hardware realism
+
+#: Names accepted by :func:`hardware` (``ddwmr reproduce --hardware``).
+HARDWARE: tuple[str, ...] = ("ideal", "prototype")
+
+
+@dataclass(frozen=True)
+class Hardware:
+    """What stands between the controller and the ideal plant: its sensors (None: ideal) and
+    the converters' power stage (None: ideal). `name` is a short key, `label` a description."""
+
+    name: str
+    label: str
+    sensors: Sensors | None = None
+    power_stage: PowerStage | None = None
+
+
+def hardware(name: str) -> Hardware:
+    """"ideal" (today's runs) or "prototype" (the paper's prototype: its sensors and a diode
+    power stage with losses)."""
+    if name == "ideal":
+        return Hardware("ideal", "ideal sensors and power stage")
+    if name == "prototype":
+        return Hardware("prototype", "prototype sensors and power stage", Sensors.prototype(), PowerStage.prototype())
+    raise ValueError(f"unknown hardware {name!r}: expected one of {', '.join(HARDWARE)}")
+
+
+def with_hardware(built: sf.BuiltScenario, hw: Hardware) -> sf.BuiltScenario:
+    """`built` with the sensors and power stage of `hw` (replacing any the scenario had)."""
+    options = {k: v for k, v in built.options.items() if k not in ("sensors", "power_stage")}
+    if hw.sensors is not None:
+        options["sensors"] = hw.sensors
+    if hw.power_stage is not None:
+        options["power_stage"] = hw.power_stage
+    return dataclasses.replace(built, options=options)
+
+
+def ablation() -> list[Hardware]:
+    """The ideal hardware, each of the prototype's non-idealities alone, the groups, and
+    everything together (docs/model.md §9, docs/power-stage.md). Every value is the
+    prototype preset's; nothing is tuned."""
+    s, p = Sensors.prototype(), PowerStage.prototype()
+    ideal_stage = PowerStage.ideal()
+    encoder = {"counts_per_rev": s.counts_per_rev, "mount": s.mount, "gear_ratio": s.gear_ratio}
+    return [
+        Hardware("ideal", "ideal sensors and power stage"),
+        Hardware("delay", f"actuation delay of {s.actuation_delay} tick", Sensors(actuation_delay=s.actuation_delay)),
+        Hardware("encoder speed", f"wheel speeds from {s.counts_per_rev}-count encoders, "
+                 f"filtered ({s.speed_filter * 1e3:g} ms)",
+                 Sensors(**encoder, speed="encoder", speed_filter=s.speed_filter)),  # type: ignore[arg-type]
+        Hardware("encoder speed, unfiltered", "wheel speeds from raw count differences",
+                 Sensors(**encoder, speed="encoder")),  # type: ignore[arg-type]
+        Hardware("odometry", "pose from encoder odometry", Sensors(**encoder, pose="odometry")),  # type: ignore[arg-type]
+        Hardware("ADC", "16-bit ADC with probe gains and noise on v and i", Sensors(adc_v=s.adc_v, adc_i=s.adc_i)),
+        Hardware("ADC, no noise", "16-bit ADC quantisation alone",
+                 Sensors(adc_v=dataclasses.replace(s.adc_v, noise=0.0) if s.adc_v else None,
+                         adc_i=dataclasses.replace(s.adc_i, noise=0.0) if s.adc_i else None)),
+        Hardware("diode (DCM)", "diode rectifier, lossless: discontinuous conduction alone",
+                 power_stage=PowerStage(rectifier="diode")),
+        Hardware("losses", "synchronous stage with R_on, DCR and ESR",
+                 power_stage=ideal_stage.replace(R_on=p.R_on, DCR=p.DCR, ESR=p.ESR)),  # type: ignore[arg-type]
+        Hardware("ESR alone", "synchronous stage with the capacitor's ESR only",
+                 power_stage=ideal_stage.replace(ESR=p.ESR)),  # type: ignore[arg-type]
+        Hardware("losses without ESR", "synchronous stage with R_on and DCR",
+                 power_stage=ideal_stage.replace(R_on=p.R_on, DCR=p.DCR)),  # type: ignore[arg-type]
+        Hardware("sensors", "all prototype sensors, ideal power stage", s),
+        Hardware("power stage", "prototype power stage, ideal sensors", power_stage=p),
+        Hardware("prototype", "prototype sensors and power stage together", s, p),
+    ]
+
+
+def run_comparison(built: Sequence[sf.BuiltScenario], offsets: Sequence[float],
+                   member_metrics: Callable[[sf.BuiltScenario, str, float, int], Metrics] = metrics_of,
+                   progress: Callable[[str], None] | None = None) -> list[dict[str, object]]:
+    """Run dicts (see :mod:`ddwmr.report`) of every controller of every scenario in `built`:
+    the k = 0 member's metrics and, for more than one offset, the ensemble's summary. Metrics
+    only (no traces); `member_metrics` may submit to a pool."""
+    runs: list[dict[str, object]] = []
+    for b in built:
+        steps = round(b.seconds * b.rate_hz)
+        for c in b.controllers:
+            if progress is not None:
+                progress(f"{b.name} / {c}")
+            members = [member_metrics(b, c, dx, steps) for dx in offsets]
+            run: dict[str, object] = {"scenario": b.name, "controller": c, "metrics": members[0]}
+            if len(members) > 1:
+                run["ensemble"] = ensemble_summary(members)
+            runs.append(run)
+    return runs
+
+
+@dataclass
+class AblationRow:
+    """One hardware configuration of an ablation: its runs and their verdict."""
+
+    hardware: Hardware
+    runs: list[dict[str, object]]
+    verdict: Verdict
+
+
+def run_ablation(built: Sequence[sf.BuiltScenario], offsets: Sequence[float],
+                 configs: Sequence[Hardware] | None = None,
+                 member_metrics: Callable[[sf.BuiltScenario, str, float, int], Metrics] = metrics_of,
+                 progress: Callable[[str], None] | None = None) -> list[AblationRow]:
+    """:func:`run_comparison` of `built` under each configuration (default :func:`ablation`)."""
+    rows: list[AblationRow] = []
+    for hw in configs if configs is not None else ablation():
+        tell = None if progress is None else (lambda what, n=hw.name: progress(f"{n}: {what}"))
+        runs = run_comparison([with_hardware(b, hw) for b in built], offsets, member_metrics, tell)
+        rows.append(AblationRow(hw, runs, paper_verdict(runs)))
+    return rows
