@@ -1,10 +1,13 @@
 //! Instruction-count workload for callgrind (see `benches/icount.sh`): steps a closed loop
 //! through a non-inlined function so callgrind can count exactly the step's instructions.
-//! Usage: icount switched|average|plant [STEPS]
+//! Usage: icount switched|average|plant [STEPS] [ideal|stage|sensors|all]
+//! (the hardware of the closed loop: ideal, the prototype's power stage, its sensors, or both).
 
 use std::hint::black_box;
 
-use ddwmr_core::{ControllerKind, Plant, PlantModel, Pose, Scenario, SimConfig, Simulation};
+use ddwmr_core::{
+    ControllerKind, Plant, PlantModel, Pose, PowerStage, Scenario, SensorConfig, SimConfig, Simulation,
+};
 
 #[inline(never)]
 fn measured_step(sim: &mut Simulation) -> f64 {
@@ -20,11 +23,19 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let what = args.next().unwrap_or_else(|| "switched".into());
     let steps: u64 = args.next().map_or(100_000, |s| s.parse().expect("STEPS must be an integer"));
+    let hardware = args.next().unwrap_or_else(|| "ideal".into());
+    let (stage, sensors) = match hardware.as_str() {
+        "ideal" => (PowerStage::ideal(), SensorConfig::ideal()),
+        "stage" => (PowerStage::prototype(), SensorConfig::ideal()),
+        "sensors" => (PowerStage::ideal(), SensorConfig::prototype()),
+        "all" => (PowerStage::prototype(), SensorConfig::prototype()),
+        other => panic!("unknown hardware {other:?} (ideal|stage|sensors|all)"),
+    };
     match what.as_str() {
         "switched" | "average" => {
             let kind = if what == "switched" { ControllerKind::Switched } else { ControllerKind::Average };
-            let mut sim =
-                Simulation::new(SimConfig::paper(kind, 50_000.0), &Scenario::nominal()).expect("valid");
+            let cfg = SimConfig { power_stage: stage, sensors, ..SimConfig::paper(kind, 50_000.0) };
+            let mut sim = Simulation::new(cfg, &Scenario::nominal()).expect("valid");
             // Start at 2 s so the workload is the moving robot, not the start-up.
             for _ in 0..100_000 {
                 sim.step();

@@ -14,7 +14,7 @@
 //! the noise only). NaN stays NaN (the controller's fault check sees it).
 
 use crate::error::{finite, non_negative, positive, ConfigError, Reason, Result};
-use crate::math::round;
+use crate::math::round_fast as round;
 
 /// Largest resolution accepted, bits.
 pub const MAX_BITS: u32 = 32;

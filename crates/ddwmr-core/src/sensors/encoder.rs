@@ -16,7 +16,7 @@
 //! discretised exactly at T (y ← a·y + (1 − a)·ω̂, a = e^(−T/T_f)), may smooth it.
 
 use crate::error::{non_negative, positive, ConfigError, Reason, Result};
-use crate::math::{exp, floor};
+use crate::math::{exp, floor_fast as floor};
 use crate::wheels::PerWheel;
 
 /// Where the encoder sits.
