@@ -2,8 +2,9 @@
 
 Layers, bottom up: maths, errors, lanes, poses, parameters, trajectory and scenarios; then the
 plant and the control code side by side (neither sees the other: controllers get a
-`Measurement`); the I/O seam; the closed loop (`sim`, `plant_io`) and what reads its records
-(`metrics`, `hash`); the runtime on top.
+`Measurement`); the I/O seam; the measurement chain (`sensors`, on the plant's side: it reads
+the plant's state and produces the controller's `Measurement`); the closed loop (`sim`,
+`plant_io`) and what reads its records (`metrics`, `hash`); the runtime on top.
 """
 
 from __future__ import annotations
@@ -19,11 +20,12 @@ USE = re.compile(r"\bcrate::(\w+)")
 # module -> modules of the crate it must not use (`names`, the front ends' option names, sits
 # above control and plant)
 FORBIDDEN: dict[str, set[str]] = {
-    "control": {"plant", "plant_io", "io", "sim", "metrics", "hash", "names", "runtime"},
-    "plant": {"control", "plant_io", "io", "sim", "metrics", "hash", "names", "runtime"},
-    "io": {"plant", "plant_io", "sim", "metrics", "hash", "runtime"},
-    "trajectory": {"control", "plant", "plant_io", "io", "sim", "runtime"},
-    "scenario": {"control", "plant", "plant_io", "io", "sim", "runtime"},
+    "control": {"plant", "plant_io", "io", "sim", "metrics", "hash", "names", "runtime", "sensors"},
+    "plant": {"control", "plant_io", "io", "sim", "metrics", "hash", "names", "runtime", "sensors"},
+    "io": {"plant", "plant_io", "sim", "metrics", "hash", "runtime", "sensors"},
+    "sensors": {"sim", "plant_io", "metrics", "hash", "names", "runtime"},
+    "trajectory": {"control", "plant", "plant_io", "io", "sim", "runtime", "sensors"},
+    "scenario": {"control", "plant", "plant_io", "io", "sim", "runtime", "sensors"},
     "params": {"control", "plant", "plant_io", "io", "sim", "trajectory", "scenario", "runtime"},
     "sim": {"runtime"},
     "plant_io": {"runtime"},
