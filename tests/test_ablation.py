@@ -86,11 +86,11 @@ def test_ablation_outputs(tmp_path: Path) -> None:
     meta = {"rate_hz": RATE, "seconds": 2.2, "plant": "coupled", "metrics_from_s": 2.0, "ensemble_size": 1}
     ab.write_ablation_json(tmp_path / "a.json", rows, meta)
     ab.plot_ablation(tmp_path / "a.png", rows)
-    ab.write_ablation_md(tmp_path / "a.md", rows, meta, tmp_path / "a.png")
+    ab.write_ablation_md(tmp_path / "ablation.md", rows, meta, tmp_path / "a.png")
     doc = json.loads((tmp_path / "a.json").read_text(encoding="utf-8"))
     assert [r["name"] for r in doc["rows"]] == ["ideal", "prototype"]
     assert doc["rows"][1]["tally"]["compared"] == 24
-    md = (tmp_path / "a.md").read_text(encoding="utf-8")
+    md = (tmp_path / "ablation.md").read_text(encoding="utf-8")
     assert "| **prototype** (prototype sensors and power stage) |" in md
     assert "![ablation](a.png)" in md
     assert (tmp_path / "a.png").stat().st_size > 10_000

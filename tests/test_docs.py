@@ -17,7 +17,8 @@ ROOT = Path(__file__).resolve().parents[1]
 MODEL = ROOT / "docs" / "model.md"
 TEXT_SUFFIXES = {".md", ".rs", ".py", ".pyi", ".toml", ".sh", ".txt", ".cfg", ".yml", ".yaml", ""}
 # Names that look like documents but are files the program writes, not documents it cites.
-GENERATED = {"report.md"}  # written by `ddwmr reproduce` into its output folder
+# Written by `ddwmr reproduce` / `ddwmr ablation` into their output folders.
+GENERATED = {"report.md", "ablation.md"}
 
 # The specification the project was built from is not shipped: cite docs/model.md instead.
 SPEC = re.compile(r"\bDESIGN\b")
