@@ -65,6 +65,7 @@ __all__ = [
     "law_wheel_speed_refs",
     "realtime_default_pacer",
     "realtime_run",
+    "record_hash",
 ]
 
 __version__: str
@@ -294,3 +295,4 @@ def realtime_run(
     pacer: str | None = None, cpu: int | None = None, stop_on_sigint: bool = False,
 ) -> dict[str, Any]: ...
 def realtime_default_pacer(rate_hz: float) -> str: ...
+def record_hash(simulation: Simulation, ticks: int) -> int: ...

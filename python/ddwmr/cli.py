@@ -1,4 +1,5 @@
-"""The `ddwmr` console script: `ddwmr reproduce`, `ddwmr run` and `ddwmr rt`.
+"""The `ddwmr` console script: `ddwmr reproduce`, `ddwmr run`, `ddwmr rt` and `ddwmr sweep`
+(:mod:`ddwmr.sweep_cli`).
 
 Presentation only: arguments, progress lines, output files and tables. Running
 the experiments (sampled traces, metrics, ensembles) is :mod:`ddwmr.experiment`.
@@ -26,7 +27,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-from ddwmr import _ddwmr
+from ddwmr import _ddwmr, sweep_cli
 from ddwmr import experiment as ex
 from ddwmr import scenario_file as sf
 from ddwmr.config import ConfigError, Scenario
@@ -188,6 +189,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.set_defaults(func=cmd_run)
 
     _rt_options(sub)
+    sweep_cli.add_parser(sub)
     return parser
 
 

@@ -1,71 +1,44 @@
-//! Float maths that works with and without `std`: with `std` the platform's maths (fast, and what
-//! a host user expects), without it `libm`. Only what the crate needs.
+//! Float maths of the crate: always the `libm` crate, with or without `std`. The closed loop is
+//! chaotic (one ulp anywhere grows into a different run), so the platform's maths, which differ
+//! between C libraries and versions, would make a host run and a firmware run agree by luck
+//! only. One implementation everywhere makes them agree by construction, at no cost on the host:
+//! the step calls none of these per tick (docs/firmware.md). nalgebra is pinned to libm the same
+//! way (`libm-force`). Only what the crate needs.
 
-#[cfg(feature = "std")]
-mod imp {
-    #[inline(always)]
-    pub fn sin_cos(x: f64) -> (f64, f64) {
-        x.sin_cos()
-    }
-    #[inline(always)]
-    pub fn sin(x: f64) -> f64 {
-        x.sin()
-    }
-    #[inline(always)]
-    pub fn sqrt(x: f64) -> f64 {
-        x.sqrt()
-    }
-    #[inline(always)]
-    pub fn ceil(x: f64) -> f64 {
-        x.ceil()
-    }
-    #[inline(always)]
-    pub fn round(x: f64) -> f64 {
-        x.round()
-    }
-    #[inline(always)]
-    pub fn ln(x: f64) -> f64 {
-        x.ln()
-    }
-    #[inline(always)]
-    pub fn exp(x: f64) -> f64 {
-        x.exp()
-    }
+#[inline(always)]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    libm::sincos(x)
 }
 
-#[cfg(not(feature = "std"))]
-mod imp {
-    #[inline(always)]
-    pub fn sin_cos(x: f64) -> (f64, f64) {
-        libm::sincos(x)
-    }
-    #[inline(always)]
-    pub fn sin(x: f64) -> f64 {
-        libm::sin(x)
-    }
-    #[inline(always)]
-    pub fn sqrt(x: f64) -> f64 {
-        libm::sqrt(x)
-    }
-    #[inline(always)]
-    pub fn ceil(x: f64) -> f64 {
-        libm::ceil(x)
-    }
-    #[inline(always)]
-    pub fn round(x: f64) -> f64 {
-        libm::round(x)
-    }
-    #[inline(always)]
-    pub fn ln(x: f64) -> f64 {
-        libm::log(x)
-    }
-    #[inline(always)]
-    pub fn exp(x: f64) -> f64 {
-        libm::exp(x)
-    }
+#[inline(always)]
+pub fn sin(x: f64) -> f64 {
+    libm::sin(x)
 }
 
-pub(crate) use imp::*;
+#[inline(always)]
+pub fn sqrt(x: f64) -> f64 {
+    libm::sqrt(x)
+}
+
+#[inline(always)]
+pub fn ceil(x: f64) -> f64 {
+    libm::ceil(x)
+}
+
+#[inline(always)]
+pub fn round(x: f64) -> f64 {
+    libm::round(x)
+}
+
+#[inline(always)]
+pub fn ln(x: f64) -> f64 {
+    libm::log(x)
+}
+
+#[inline(always)]
+pub fn exp(x: f64) -> f64 {
+    libm::exp(x)
+}
 
 /// ⌊x⌋ for |x| < 2⁶³ by a truncating conversion (a few instructions where the platform's
 /// `floor` is a library call); NaN stays NaN. Equal to `floor` on that range.

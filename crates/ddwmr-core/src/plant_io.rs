@@ -55,8 +55,12 @@ pub struct PlantIo {
     tick: u64,
     drive: Drive,
     chain: MeasurementChain,
-    /// This tick's sample, once taken.
-    sampled: Option<Sample>,
+    /// The true state sampled at t_k of the tick in progress (or just done).
+    sampled: PlantState,
+    /// What the chain delivered to the controller for that tick.
+    measured: Sample,
+    /// Whether this tick has been sampled.
+    fresh: bool,
 }
 
 impl PlantIo {
@@ -81,7 +85,9 @@ impl PlantIo {
         let mut chain =
             MeasurementChain::new(&cfg.sensors, &c.rates, plant.dt(), &c.nominal.robot, p, cfg.seed)?;
         chain.reset(&plant.state(), plant.heading_trig());
-        Ok(Self { plant, schedule, tick: 0, drive: Drive::Switches, chain, sampled: None })
+        let sampled = plant.state();
+        let measured = Sample { m: sampled.measurement(), trig: plant.heading_trig() };
+        Ok(Self { plant, schedule, tick: 0, drive: Drive::Switches, chain, sampled, measured, fresh: false })
     }
 
     /// The same adapter driven by `drive` instead of the switch states.
@@ -100,6 +106,14 @@ impl PlantIo {
         &self.plant
     }
 
+    /// The true plant state the last tick sampled: at t_k of the last tick once it has been
+    /// written (the plant itself is then at t_{k+1}). Carries what the measurement leaves out
+    /// (the armature currents) and the truth next to [`measured`](Self::measured), for
+    /// [`ControlTask::record`](crate::runtime::task::ControlTask::record).
+    pub fn sampled(&self) -> &PlantState {
+        &self.sampled
+    }
+
     /// Ticks simulated (writes so far).
     pub fn tick(&self) -> u64 {
         self.tick
@@ -115,20 +129,27 @@ impl PlantIo {
         &self.chain
     }
 
-    /// This tick's sample through the chain, taken once.
+    /// What the controller was given for the tick of [`sampled`](Self::sampled): the
+    /// measurement after the chain and its heading's sin and cos (the state's own with ideal
+    /// sensors).
+    pub fn measured(&self) -> &Sample {
+        &self.measured
+    }
+
+    /// This tick's sample through the chain, taken once per tick.
     #[inline]
     fn sample(&mut self) -> Sample {
-        if let Some(s) = self.sampled {
-            return s;
+        if !self.fresh {
+            self.sampled = self.plant.state();
+            let trig = self.plant.heading_trig();
+            self.measured = if self.chain.is_ideal() {
+                Sample { m: self.sampled.measurement(), trig }
+            } else {
+                self.chain.sample(&self.sampled, trig, self.plant.wheel_increments())
+            };
+            self.fresh = true;
         }
-        let st = self.plant.state();
-        let s = if self.chain.is_ideal() {
-            Sample { m: st.measurement(), trig: self.plant.heading_trig() }
-        } else {
-            self.chain.sample(&st, self.plant.heading_trig(), self.plant.wheel_increments())
-        };
-        self.sampled = Some(s);
-        s
+        self.measured
     }
 }
 
@@ -139,7 +160,7 @@ impl Sensors for PlantIo {
     }
     #[inline]
     fn heading_trig(&self) -> Option<Trig> {
-        Some(self.sampled.map_or_else(|| self.plant.heading_trig(), |s| s.trig))
+        Some(if self.fresh { self.measured.trig } else { self.plant.heading_trig() })
     }
 }
 
@@ -148,7 +169,7 @@ impl Actuators for PlantIo {
     fn write(&mut self, cmd: &Command) {
         // A tick nobody read is still sampled: the chain's counters and filters see every tick.
         self.sample();
-        self.sampled = None;
+        self.fresh = false;
         if let Some((r, e)) = self.schedule.due(self.tick) {
             self.plant.set_scales(r, e);
         }

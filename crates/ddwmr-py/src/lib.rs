@@ -41,7 +41,7 @@ mod _ddwmr {
     #[pymodule_export]
     use super::sensors::{check_adc, check_sensors};
     #[pymodule_export]
-    use super::simulation::{decimate, Record, Simulation};
+    use super::simulation::{decimate, record_hash, Record, Simulation};
     #[pymodule_export]
     use super::validation::{
         builtin_events, check_average_gains, check_buck, check_motor, check_params, check_scenario,

@@ -265,7 +265,8 @@ impl WheelTables {
                     }
                     _ => 0,
                 };
-                let l = first_root(&buf[shift..len]);
+                // `get`: shift ≤ 2 < len always; no slicing panic in the step either way.
+                let l = first_root(buf.get(shift..len).unwrap_or(&[]));
                 stats.degenerate += u64::from(l.degenerate);
                 if let Some(s) = l.s {
                     if hit.is_none_or(|(h, _)| s < h) {
@@ -275,7 +276,16 @@ impl WheelTables {
             }
             match hit {
                 Some((s, exit)) if events < MAX_DIODE_EVENTS => {
-                    let tau = (s * span).clamp(0.0, span);
+                    // f64::clamp without its assertion (it panics on NaN bounds): the same
+                    // value for every input, NaN included.
+                    let t = s * span;
+                    let tau = if t < 0.0 {
+                        0.0
+                    } else if t > span {
+                        span
+                    } else {
+                        t
+                    };
                     dtheta += series.integral(3, tau);
                     *x = series.state(tau);
                     now += tau;

@@ -88,16 +88,17 @@ fn bracketed(f: impl Fn(f64) -> (f64, f64), mut lo: f64, mut hi: f64, f_lo: f64,
     x
 }
 
-/// The first s ∈ [0, 1] with p(s) ≤ 0, p(s) = Σ b_k s^k (`b` non-empty; degree = len − 1),
+/// The first s ∈ [0, 1] with p(s) ≤ 0, p(s) = Σ b_k s^k (degree = len − 1; an empty `b` has none),
 /// classified as in the module documentation. p(0) = b_0 ≤ 0 (or NaN) gives `Some(0.0)`.
 pub fn first_root(b: &[f64]) -> Located {
     let none = Located { s: None, degenerate: false };
-    let b0 = b[0];
+    // An empty polynomial (never passed) has no root; split_first keeps the step panic-free.
+    let Some((&b0, rest)) = b.split_first() else { return none };
     if !(b0 > 0.0) {
         return Located { s: Some(0.0), degenerate: false };
     }
     // Case 1 first, on its own: most event functions are far from 0.
-    if b0 + b[1..].iter().fold(0.0, |acc, &c| acc + c.min(0.0)) > 0.0 {
+    if b0 + rest.iter().fold(0.0, |acc, &c| acc + c.min(0.0)) > 0.0 {
         return none;
     }
     let coef = |k: usize| if k < b.len() { b[k] } else { 0.0 };

@@ -18,7 +18,9 @@ use super::watchdog::{Verdict, Watchdog};
 use crate::control::{Controller, ControllerConfig, ControllerKind, Measurement, Signals};
 use crate::error::{positive, Result};
 use crate::io::{Actuators, Command, Sensors};
+use crate::plant_io::PlantIo;
 use crate::pose::{Pose, Trig};
+use crate::sim::Record;
 use crate::trajectory::{ReferenceRobot, Trajectory};
 
 /// Why the task is in the safe state.
@@ -143,6 +145,20 @@ impl<IO: Sensors + Actuators> ControlTask<IO> {
         outcome
     }
 
+    /// Back to tick 0: the controller's state (its fault latch included), the reference robot,
+    /// the watchdog's latch, the held count and the safe state are as after [`new`](Self::new).
+    /// The I/O behind the seam is left alone (a simulated plant keeps its state; reset it
+    /// separately). Constant work, cannot fail.
+    pub fn reset(&mut self) {
+        self.ctrl.reset();
+        self.reference = ReferenceRobot::new(&self.trajectory);
+        self.tick = 0;
+        self.watchdog.reset();
+        self.last = TickRecord::default();
+        self.held = 0;
+        self.safe = None;
+    }
+
     /// Latches the safe state and writes it now (the executor calls this on a Fault). This is one
     /// more write to the actuators: over [`PlantIo`](crate::plant_io::PlantIo) the simulated plant
     /// advances one tick holding it.
@@ -209,6 +225,38 @@ impl<IO> ControlTask<IO> {
     /// The I/O behind the seam, mutably (e.g. to inject faults in a test driver).
     pub fn io_mut(&mut self) -> &mut IO {
         &mut self.io
+    }
+}
+
+impl ControlTask<PlantIo> {
+    /// The [`Record`] of the last tick, field for field what
+    /// [`Simulation::step`](crate::Simulation::step) returns for the same tick: the plant's
+    /// state as sampled at t_k, what the measurement chain gave the controller for it, the
+    /// reference pose, the controller's signals and the switch states written. `fault` is set once the safe state is latched, whatever the cause.
+    /// Before the first tick it describes tick 0 with default signals.
+    ///
+    /// With a [`RecordHash`](crate::RecordHash) over these, a task-driven loop (e.g. firmware
+    /// stepping the task in a timer interrupt) fingerprints the same stream as the simulation.
+    pub fn record(&self) -> Record {
+        let (l, s, st) = (&self.last, &self.last.signals, self.io.sampled());
+        Record {
+            tick: l.tick,
+            t: l.t,
+            pose: st.pose,
+            pose_ref: l.pose_ref,
+            e: s.e,
+            omega: st.omega,
+            omega_ref: s.omega_ref,
+            v: st.v,
+            v_ref: s.theta,
+            i: st.i,
+            ia: st.ia,
+            low: s.low,
+            u: l.command.u,
+            saturation: s.saturation,
+            fault: s.fault || self.safe.is_some(),
+            measured: self.io.measured().m,
+        }
     }
 }
 
