@@ -33,7 +33,10 @@ def test_quantised_angles_are_within_one_count_of_the_truth(theta: list[float], 
     n = cpr * (gear if mount == "motor" else 1.0)
     assert q == pytest.approx(2 * math.pi / n, rel=1e-15)
     assert np.all(counts == np.floor(counts))  # whole counts
-    err = t - counts * q
+    # The 32-bit counter register wraps modulo 2³²; unwrapped, it is within one count.
+    assert np.all((counts >= -(2**31)) & (counts < 2**31))
+    unwrapped = counts + 2.0**32 * np.round((t / q - counts) / 2.0**32)
+    err = t - unwrapped * q
     # 0 <= θ - c·q < q, up to the rounding of θ·N/(2π) and of c·q.
     slack = 4e-16 * np.maximum(np.abs(t), q)
     assert np.all(err >= -slack) and np.all(err < q + slack), (err.min(), err.max(), q)

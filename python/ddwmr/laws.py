@@ -136,7 +136,8 @@ def encoder_counts(theta: ArrayLike, *, counts_per_rev: int, mount: str = "motor
                    gear_ratio: float = 30.0) -> tuple[F64, float]:
     """Encoder counts ⌊θ·N/(2π)⌋ of wheel angles θ [rad] (N counts per wheel revolution:
     ``counts_per_rev`` × ``gear_ratio`` on the "motor" shaft, ``counts_per_rev`` on the "wheel");
-    returns (counts, the angle of one count in rad). docs/model.md §9."""
+    returns (counts as the free-running 32-bit counter register holds them, wrapping modulo 2³²,
+    the angle of one count in rad). docs/model.md §9."""
     arr = np.ascontiguousarray(np.asarray(theta, dtype=np.float64).reshape(-1))
     counts, q = _ddwmr.law_encoder_counts(arr, int(counts_per_rev), mount, float(gear_ratio))
     return np.asarray(counts).reshape(np.shape(theta)), float(q)

@@ -6,6 +6,7 @@
 //! h for a given word, so a stream that differs from another in a single word always hashes
 //! differently; several differences cancel only by chance (about 2⁻⁶⁴).
 
+use crate::control::Measurement;
 use crate::sim::Record;
 
 /// FNV-1a offset basis.
@@ -50,10 +51,10 @@ impl RecordHash {
     }
 
     /// Mixes in the closed loop's fields of `r`, in this order: tick, t, pose, pose_ref, e, ω,
-    /// ω*, v, ϑ, i, i_a, u, low, then saturation and fault in one word. The list is fixed (it is
-    /// what the golden fingerprints cover): signals added to [`Record`] later, such as what a
-    /// sensor model shows the controller, are not mixed in, so a run that leaves them at their
-    /// defaults keeps its fingerprint.
+    /// ω*, v, ϑ, i, i_a, u, low, then saturation and fault in one word; then, only when the
+    /// measurement chain is on (`r.measured` is `Some`), what the controller saw
+    /// ([`push_measured`](Self::push_measured)). With ideal sensors the stream is the one the
+    /// golden fingerprints of the paper's runs were taken on, unchanged.
     pub fn push(&mut self, r: &Record) {
         self.word(r.tick);
         self.float(r.t);
@@ -71,6 +72,22 @@ impl RecordHash {
             }
         }
         self.word(u64::from(r.saturation) | u64::from(r.fault) << 8);
+        if let Some(m) = &r.measured {
+            self.push_measured(m);
+        }
+    }
+
+    /// Mixes in a measurement: pose (x, y, φ), ω, v, i (what [`push`](Self::push) adds for a
+    /// record with the chain on; the C API's `ddwmr_hash_push_measured`).
+    pub fn push_measured(&mut self, m: &Measurement) {
+        for x in [m.pose.x, m.pose.y, m.pose.phi] {
+            self.float(x);
+        }
+        for pair in [m.omega, m.v, m.i] {
+            for x in pair {
+                self.float(x);
+            }
+        }
     }
 
     /// The fingerprint so far.
@@ -107,6 +124,14 @@ mod tests {
                 assert_ne!(seen[a], seen[b], "{a} vs {b}");
             }
         }
+        // What the controller saw counts when it is there, and is the measurement's own words.
+        let m = Measurement { v: [1.0, 2.0], ..Measurement::default() };
+        let with = Record { measured: Some(m), ..base };
+        assert_ne!(of(&with), of(&base));
+        let mut h = RecordHash::new();
+        h.push(&base);
+        h.push_measured(&m);
+        assert_eq!(h.finish(), of(&with));
         // Resuming from a finished value continues the same stream.
         let mut whole = RecordHash::new();
         whole.push(&base);

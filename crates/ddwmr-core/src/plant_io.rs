@@ -84,7 +84,7 @@ impl PlantIo {
         let c = &cfg.controller;
         let mut chain =
             MeasurementChain::new(&cfg.sensors, &c.rates, plant.dt(), &c.nominal.robot, p, cfg.seed)?;
-        chain.reset(&plant.state(), plant.heading_trig());
+        chain.reset(&plant.state(), plant.heading_trig(), plant.wheel_angles());
         let sampled = plant.state();
         let measured = Sample { m: sampled.measurement(), trig: plant.heading_trig() };
         Ok(Self { plant, schedule, tick: 0, drive: Drive::Switches, chain, sampled, measured, fresh: false })
@@ -124,7 +124,8 @@ impl PlantIo {
         self.tick as f64 * self.plant.dt()
     }
 
-    /// The measurement chain.
+    /// The measurement chain (its [`is_ideal`](MeasurementChain::is_ideal): the controller
+    /// reads the plant's state).
     pub fn sensors(&self) -> &MeasurementChain {
         &self.chain
     }
@@ -145,7 +146,8 @@ impl PlantIo {
             self.measured = if self.chain.is_ideal() {
                 Sample { m: self.sampled.measurement(), trig }
             } else {
-                self.chain.sample(&self.sampled, trig, self.plant.wheel_increments())
+                let p = &self.plant;
+                self.chain.sample(&self.sampled, trig, p.wheel_angles(), p.wheel_increments())
             };
             self.fresh = true;
         }

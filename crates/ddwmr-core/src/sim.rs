@@ -94,9 +94,10 @@ pub struct Record {
     pub saturation: u8,
     /// Safe state latched.
     pub fault: bool,
-    /// What the controller saw on this tick: the pose, wheel speeds, voltages and currents after
-    /// the measurement chain (equal to the true ones above with ideal sensors).
-    pub measured: Measurement,
+    /// What the controller saw on this tick when the measurement chain is on: the pose, wheel
+    /// speeds, voltages and currents after it. `None` with ideal sensors, where the controller
+    /// saw the true signals above ([`seen`](Self::seen) gives what it saw either way).
+    pub measured: Option<Measurement>,
 }
 
 impl Record {
@@ -138,9 +139,17 @@ impl Record {
         "i_l_meas",
     ];
 
-    /// The float signals named by [`SIGNALS`](Self::SIGNALS) (not `low`, `saturation`, `fault`).
+    /// What the controller saw on this tick: [`measured`](Self::measured), or with ideal sensors
+    /// the true pose, wheel speeds, voltages and currents.
+    #[inline]
+    pub fn seen(&self) -> Measurement {
+        self.measured.unwrap_or(Measurement { pose: self.pose, omega: self.omega, v: self.v, i: self.i })
+    }
+
+    /// The float signals named by [`SIGNALS`](Self::SIGNALS) (not `low`, `saturation`, `fault`;
+    /// the `*_meas` ones are [`seen`](Self::seen)).
     pub fn values(&self) -> [f64; 33] {
-        let (p, q, m) = (self.pose, self.pose_ref, &self.measured);
+        let (p, q, m) = (self.pose, self.pose_ref, &self.seen());
         [
             self.t,
             p.x,
@@ -221,12 +230,23 @@ impl Simulation {
         let reference = ReferenceRobot::new(&scenario.trajectory);
         let c = &cfg.controller;
         let mut chain = MeasurementChain::new(&cfg.sensors, &c.rates, dt, &c.nominal.robot, p, cfg.seed)?;
-        chain.reset(&plant.state(), plant.heading_trig());
+        chain.reset(&plant.state(), plant.heading_trig(), plant.wheel_angles());
         Ok(Self { cfg, scenario: *scenario, schedule, plant, ctrl, chain, reference, tick: 0, t: 0.0, dt })
     }
 
     /// Advances one base tick and returns its record.
     pub fn step(&mut self) -> Record {
+        // One branch per tick on the chain; each path is the step without the other's work.
+        if self.chain.is_ideal() {
+            self.step_through::<false>()
+        } else {
+            self.step_through::<true>()
+        }
+    }
+
+    /// The step with (`CHAIN`) or without the measurement chain between plant and controller.
+    #[inline(always)]
+    fn step_through<const CHAIN: bool>(&mut self) -> Record {
         if let Some((r, e)) = self.schedule.due(self.tick) {
             self.plant.set_scales(r, e);
         }
@@ -235,11 +255,12 @@ impl Simulation {
         let refs = self.reference.now;
         let reference = self.plant.companion();
         let pose_ref = reference.pose;
-        let (m, trig) = if self.chain.is_ideal() {
-            (Measurement::from(&st), self.plant.heading_trig())
-        } else {
-            let s = self.chain.sample(&st, self.plant.heading_trig(), self.plant.wheel_increments());
+        let (m, trig) = if CHAIN {
+            let p = &self.plant;
+            let s = self.chain.sample(&st, p.heading_trig(), p.wheel_angles(), p.wheel_increments());
             (s.m, s.trig)
+        } else {
+            (Measurement::from(&st), self.plant.heading_trig())
         };
         let sig = self.ctrl.update_with_trig(&m, trig, &pose_ref, reference.trig, &refs);
         let rec = Record {
@@ -258,18 +279,14 @@ impl Simulation {
             u: sig.u,
             saturation: sig.saturation,
             fault: sig.fault,
-            measured: m,
+            measured: if CHAIN { Some(m) } else { None },
         };
         self.tick = self.tick.wrapping_add(1);
         // Through i64 (one instruction on x86-64, u64 takes a branchy sequence): exact for every
         // tick below 2⁶³, i.e. for 5.8 million years at 50 kHz; saturated beyond.
         self.t = self.tick.min(i64::MAX as u64) as i64 as f64 * self.dt;
         let (ds, dphi) = self.reference.next_arc(&self.scenario.trajectory, self.t, self.dt);
-        let u = if self.chain.is_ideal() {
-            rec.u
-        } else {
-            self.chain.actuate(Command { u: rec.u, duty: rec.u }).u
-        };
+        let u = if CHAIN { self.chain.actuate(Command { u: rec.u, duty: rec.u }).u } else { rec.u };
         self.plant.step_with(u, ds, dphi);
         rec
     }
@@ -277,7 +294,7 @@ impl Simulation {
     /// Back to t = 0 with the initial state.
     pub fn reset(&mut self) {
         self.plant.reset(self.cfg.initial_pose);
-        self.chain.reset(&self.plant.state(), self.plant.heading_trig());
+        self.chain.reset(&self.plant.state(), self.plant.heading_trig(), self.plant.wheel_angles());
         self.ctrl.reset();
         self.schedule.rewind();
         self.reference = ReferenceRobot::new(&self.scenario.trajectory);

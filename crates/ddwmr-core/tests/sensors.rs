@@ -19,15 +19,10 @@ fn run(cfg: SimConfig, scenario: &Scenario, ticks: u64) -> (u64, u64, Vec<Record
     let mut recs = Vec::with_capacity(ticks as usize);
     for _ in 0..ticks {
         let r = sim.step();
-        h.push(&r);
-        for x in [r.measured.pose.x, r.measured.pose.y, r.measured.pose.phi] {
-            m.float(x);
-        }
-        for pair in [r.measured.omega, r.measured.v, r.measured.i] {
-            for x in pair {
-                m.float(x);
-            }
-        }
+        // The truth's fields only (a record with the chain on also hashes what the controller
+        // saw), and what it saw apart.
+        h.push(&Record { measured: None, ..r });
+        m.push_measured(&r.seen());
         recs.push(r);
     }
     (h.finish(), m.finish(), recs)
@@ -47,7 +42,7 @@ fn parts_that_change_nothing_leave_the_run_bit_for_bit() {
     for kind in [ControllerKind::Switched, ControllerKind::Average] {
         let (h0, m0, r0) = run(with(SensorConfig::ideal(), kind), &Scenario::load_steps(), 200_000);
         // With ideal sensors what the controller saw is the truth.
-        assert!(r0.iter().all(|r| r.measured.pose == r.pose && r.measured.v == r.v && r.measured.i == r.i));
+        assert!(r0.iter().all(|r| r.measured.is_none() && r.seen().pose == r.pose && r.seen().v == r.v));
         for (k, s) in neutral.iter().enumerate() {
             let (h, m, _) = run(with(*s, kind), &Scenario::load_steps(), 200_000);
             assert_eq!((h, m), (h0, m0), "{kind:?}: neutral configuration {k}");
@@ -60,11 +55,11 @@ fn the_sample_delay_shows_the_controller_the_state_of_d_ticks_ago() {
     let s = SensorConfig { sample_delay: 3, ..SensorConfig::ideal() };
     let (_, _, recs) = run(with(s, ControllerKind::Switched), &Scenario::nominal(), 20_000);
     for k in 3..recs.len() {
-        let (now, then) = (&recs[k].measured, &recs[k - 3]);
+        let (now, then) = (&recs[k].seen(), &recs[k - 3]);
         assert_eq!((now.pose, now.omega, now.v, now.i), (then.pose, then.omega, then.v, then.i), "tick {k}");
     }
     // Before the first sample comes through, the robot at rest in its initial state.
-    assert_eq!(recs[0].measured, ddwmr_core::Measurement::default());
+    assert_eq!(recs[0].seen(), ddwmr_core::Measurement::default());
 }
 
 #[test]
@@ -115,7 +110,7 @@ fn control_task_over_plant_io_is_the_simulation_with_the_prototype_sensors() {
             let r = sim.step();
             assert_eq!(task.step(k * 20_000), Outcome::Ran);
             let l = task.last();
-            assert_eq!(l.measurement, r.measured, "{kind:?} tick {k}");
+            assert_eq!(Some(l.measurement), r.measured, "{kind:?} tick {k}");
             assert_eq!(l.command.u, r.u);
         }
         assert_eq!(task.io().plant().state(), sim.plant().state());
@@ -135,7 +130,7 @@ fn the_paper_runs_with_the_prototype_hardware_stay_fault_free() {
             for _ in 0..sim.ticks_for(16.8) {
                 let r = sim.step();
                 acc.push_record(&r);
-                worst_v = worst_v.max((r.measured.v[0] - r.v[0]).abs());
+                worst_v = worst_v.max((r.seen().v[0] - r.v[0]).abs());
             }
             let m = acc.finish();
             assert_eq!(sim.controller().fault_count(), 0, "{name}/{kind:?}");
@@ -156,11 +151,11 @@ fn speed_from_exact_angles_is_the_mean_speed_over_the_period() {
     let mut sim = Simulation::new(with(s, ControllerKind::Switched), &Scenario::nominal()).unwrap();
     let mut prev = [0.0; 2];
     for k in 0..20_000 {
-        let theta = sim.plant().state().theta;
+        let theta = sim.plant().wheel_angles();
         let r = sim.step();
         for j in 0..2 {
             let want = (theta[j] - prev[j]) / sim.dt();
-            assert!((r.measured.omega[j] - want).abs() <= 1e-9 * want.abs().max(1.0), "tick {k}");
+            assert!((r.seen().omega[j] - want).abs() <= 1e-9 * want.abs().max(1.0), "tick {k}");
         }
         prev = theta;
     }

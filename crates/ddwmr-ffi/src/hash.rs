@@ -67,7 +67,7 @@ impl From<&DdwmrRecord> for Record {
             u: r.u,
             saturation: (r.saturation & 0xFF) as u8,
             fault: r.fault != 0,
-            measured: ddwmr_core::Measurement::default(),
+            measured: None,
         }
     }
 }

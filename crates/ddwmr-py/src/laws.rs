@@ -244,7 +244,8 @@ pub(crate) fn law_sigma_delta<'py>(
 
 /// Encoder counts ⌊θ·N/(2π)⌋ of wheel angles `theta` (rad) for an encoder of `counts_per_rev`
 /// counts per revolution of its shaft on `mount` ("motor": behind the `gear_ratio` gearbox, or
-/// "wheel"); returns (counts, one count's angle in rad). The core's counter.
+/// "wheel"), as the 32-bit counter register holds them (wrapping modulo 2³²); returns (counts,
+/// one count's angle in rad). The core's counter.
 #[pyfunction]
 pub(crate) fn law_encoder_counts<'py>(
     py: Python<'py>,
@@ -256,10 +257,10 @@ pub(crate) fn law_encoder_counts<'py>(
     use ddwmr_core::sensors::{Counters, Encoder};
     let mount = crate::errors::parse_name(py, mount)?;
     let e = Encoder { counts_per_rev, mount, gear_ratio }.validated().map_err(config_err)?;
-    let c = Counters::new(Some(&e));
+    let c = Counters::new(&e);
     let s = theta.as_slice().map_err(|_| PyValueError::new_err("theta must be contiguous"))?;
-    let out = s.iter().map(|&t| c.counts(core_::wheels::PerWheel::splat(t)).0[0]).collect();
-    Ok((PyArray1::from_vec(py, out), c.per_count()))
+    let out = s.iter().map(|&t| f64::from(c.counts([t, t])[0])).collect();
+    Ok((PyArray1::from_vec(py, out), e.count_angle()))
 }
 
 /// What an ADC channel (`bits`, ±`full_scale` V, `gain`, `offset`, σ = `noise`) reads for true
@@ -284,13 +285,13 @@ pub(crate) fn law_adc_read<'py>(
 }
 
 /// `count` standard normal samples of the measurement noise generator seeded with `seed`
-/// (pairs in order, as the chain draws them).
+/// (groups of four in order, as the chain draws them: v_r, v_l, i_r, i_l each tick).
 #[pyfunction]
 pub(crate) fn law_gaussian<'py>(py: Python<'py>, seed: u64, count: usize) -> Bound<'py, PyArray1<f64>> {
     let mut g = ddwmr_core::sensors::Gaussian::new(seed);
-    let mut out = Vec::with_capacity(count + 1);
+    let mut out = Vec::with_capacity(count + 3);
     while out.len() < count {
-        out.extend(g.pair());
+        out.extend(g.quad());
     }
     out.truncate(count);
     PyArray1::from_vec(py, out)

@@ -19,10 +19,11 @@ pub(crate) const PLANT_SIGNALS: [&str; 16] = [
     "theta_r", "theta_l",
 ];
 
-fn plant_values(t: f64, s: &core_::PlantState) -> [f64; 16] {
+fn plant_values(t: f64, p: &core_::Plant) -> [f64; 16] {
+    let (s, th) = (p.state(), p.wheel_angles());
     [
         t, s.pose.x, s.pose.y, s.pose.phi, s.omega[0], s.omega[1], s.v[0], s.v[1], s.i[0], s.i[1], s.ia[0],
-        s.ia[1], s.vc[0], s.vc[1], s.theta[0], s.theta[1],
+        s.ia[1], s.vc[0], s.vc[1], th[0], th[1],
     ]
 }
 
@@ -87,7 +88,7 @@ impl Plant {
     /// The current state as a dict of floats.
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        let v = plant_values(self.time(), &self.plant.state());
+        let v = plant_values(self.time(), &self.plant);
         for (k, x) in PLANT_SIGNALS.iter().zip(v) {
             d.set_item(k, x)?;
         }
@@ -115,16 +116,16 @@ impl Plant {
             let mut cols: Vec<Vec<f64>> =
                 (0..PLANT_SIGNALS.len()).map(|_| Vec::with_capacity(rows.len() + 1)).collect();
             let dt = plant.dt();
-            let mut push = |t: f64, s: &core_::PlantState| {
-                for (c, v) in cols.iter_mut().zip(plant_values(t, s)) {
+            let mut push = |t: f64, p: &core_::Plant| {
+                for (c, v) in cols.iter_mut().zip(plant_values(t, p)) {
                     c.push(v);
                 }
             };
-            push(*tick as f64 * dt, &plant.state());
+            push(*tick as f64 * dt, plant);
             for u in &rows {
                 plant.step(*u);
                 *tick += 1;
-                push(*tick as f64 * dt, &plant.state());
+                push(*tick as f64 * dt, plant);
             }
             cols
         })?;

@@ -68,11 +68,11 @@ getters! {
     v_r => |r| r.v[0]; v_l => |r| r.v[1]; v_r_ref => |r| r.v_ref[0]; v_l_ref => |r| r.v_ref[1];
     i_r => |r| r.i[0]; i_l => |r| r.i[1]; ia_r => |r| r.ia[0]; ia_l => |r| r.ia[1];
     u_r => |r| r.u[0]; u_l => |r| r.u[1];
-    x_meas => |r| r.measured.pose.x; y_meas => |r| r.measured.pose.y;
-    phi_meas => |r| r.measured.pose.phi;
-    omega_r_meas => |r| r.measured.omega[0]; omega_l_meas => |r| r.measured.omega[1];
-    v_r_meas => |r| r.measured.v[0]; v_l_meas => |r| r.measured.v[1];
-    i_r_meas => |r| r.measured.i[0]; i_l_meas => |r| r.measured.i[1];
+    x_meas => |r| r.seen().pose.x; y_meas => |r| r.seen().pose.y;
+    phi_meas => |r| r.seen().pose.phi;
+    omega_r_meas => |r| r.seen().omega[0]; omega_l_meas => |r| r.seen().omega[1];
+    v_r_meas => |r| r.seen().v[0]; v_l_meas => |r| r.seen().v[1];
+    i_r_meas => |r| r.seen().i[0]; i_l_meas => |r| r.seen().i[1];
 }
 
 pub(crate) fn to_dict<'py>(

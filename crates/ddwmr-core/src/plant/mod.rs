@@ -45,9 +45,6 @@ pub struct PlantState {
     pub ia: [f64; 2],
     /// Wheel speeds ω_j, rad/s.
     pub omega: [f64; 2],
-    /// Wheel angles θ_j, rad: the sum of every step's exact increment Δθ_j = ∫ω_j dt since
-    /// construction or reset (what an ideal encoder reads; positive forward).
-    pub theta: [f64; 2],
 }
 
 /// Load scales per wheel whose discretisation [`Plant::reserve_load_scale`] precomputes.
@@ -469,7 +466,14 @@ impl Plant {
         let [i, v, ia, omega] = self.x;
         let pose = Pose::new(self.poses.x.0[0], self.poses.y.0[0], self.poses.phi.0[0]);
         let out = if self.stage.esr == 0.0 { v.0 } else { (self.out[0] * v + self.out[1] * (i - ia)).0 };
-        PlantState { pose, i: i.0, v: out, vc: v.0, ia: ia.0, omega: omega.0, theta: self.theta.0 }
+        PlantState { pose, i: i.0, v: out, vc: v.0, ia: ia.0, omega: omega.0 }
+    }
+
+    /// Wheel angles θ_j, rad: the sum of every step's exact increment Δθ_j = ∫ω_j dt since
+    /// construction or reset (what an ideal encoder reads; positive forward).
+    #[inline]
+    pub fn wheel_angles(&self) -> [f64; 2] {
+        self.theta.0
     }
 
     /// The last step's exact wheel-angle increments Δθ_j = ∫ω_j dt over the tick, rad (0 before

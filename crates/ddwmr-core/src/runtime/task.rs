@@ -255,7 +255,7 @@ impl ControlTask<PlantIo> {
             u: l.command.u,
             saturation: s.saturation,
             fault: s.fault || self.safe.is_some(),
-            measured: self.io.measured().m,
+            measured: (!self.io.sensors().is_ideal()).then_some(self.io.measured().m),
         }
     }
 }

@@ -7,14 +7,17 @@
 //! x̂ = q·clamp(round((x + offset + σ·n)/q), −2^(b−1), 2^(b−1) − 1),   q = 2·FS/(g·2^b),
 //! ```
 //!
-//! with n a standard normal sample: the offset and the noise are referred to the input (SI
+//! (round: to the nearest code, ties to even) with n a standard normal sample: the offset and the noise are referred to the input (SI
 //! units), q is one code in SI units (the ADC's step 2·FS/2^b in volts divided by the gain in
 //! volts per SI unit), the codes saturate at the converter's range and the software scales the
-//! code back with the nominal gain. `bits = 0` means no quantisation and no range (the offset and
-//! the noise only). NaN stays NaN (the controller's fault check sees it).
+//! code back with the nominal gain. `bits = 0` means no quantisation and no range (the offset
+//! and the noise only). NaN stays NaN (the controller's fault check sees it).
+//!
+//! The two halves are apart: [`Coded::code`] is the hardware (what a board's ADC register
+//! holds), [`Coded::value`] the software that converts it.
 
 use crate::error::{finite, non_negative, positive, ConfigError, Reason, Result};
-use crate::math::round_fast as round;
+use crate::wheels::PerWheel;
 
 /// Largest resolution accepted, bits.
 pub const MAX_BITS: u32 = 32;
@@ -92,6 +95,11 @@ impl Which {
     }
 }
 
+/// Adding and subtracting 1.5·2⁵² rounds a double of magnitude below 2⁵¹ to the nearest whole
+/// number, ties to even (what the FPU's rounding mode does to the sum), in two additions that
+/// also work on both wheels' lanes at once.
+const ROUND: f64 = 6_755_399_441_055_744.0;
+
 /// A channel's constants for the step: one code in SI units and the code range.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Coded {
@@ -124,31 +132,51 @@ impl Coded {
         }
     }
 
-    /// What the controller reads for the true value `x` with the standard normal sample `n`
-    /// (not used when σ = 0).
+    /// Whether readings are ADC codes (`bits` > 0) rather than values in SI units.
     #[inline]
-    pub fn read(&self, x: f64, n: f64) -> f64 {
+    pub fn quantised(&self) -> bool {
+        self.quantised
+    }
+
+    /// The hardware's side, both wheels: what the converter outputs for the true values `x`
+    /// with the standard normal samples `n` (not used when σ = 0): the code
+    /// clamp(round((x + offset + σ·n)/q)) (nearest, ties to even), as a whole number; without
+    /// quantisation the value x + offset + σ·n itself.
+    #[inline]
+    pub fn code(&self, x: PerWheel, n: PerWheel) -> PerWheel {
         // Terms that are 0 are skipped, so that an ideal path returns x bit for bit (−0.0 too).
         let mut y = x;
         if self.offset != 0.0 {
-            y += self.offset;
+            y += PerWheel::splat(self.offset);
         }
         if self.noise > 0.0 {
-            y += self.noise * n;
+            y += PerWheel::splat(self.noise) * n;
         }
         if !self.quantised {
             return y;
         }
-        let code = round(y * self.inv_step);
-        // Comparisons, not f64::clamp: NaN passes through.
-        let code = if code < self.codes.0 {
-            self.codes.0
-        } else if code > self.codes.1 {
-            self.codes.1
+        // Codes beyond ±2⁵¹ come out of the rounding inexact, but the clamp puts them at the
+        // range's ends all the same. Comparisons, not f64::clamp: NaN passes through.
+        let code = (y * PerWheel::splat(self.inv_step) + PerWheel::splat(ROUND)) - PerWheel::splat(ROUND);
+        code.clamp(PerWheel::splat(self.codes.0), PerWheel::splat(self.codes.1))
+    }
+
+    /// The software's side: the value of a reading (a code times q; a value in SI units passes
+    /// through).
+    #[inline]
+    pub fn value(&self, code: PerWheel) -> PerWheel {
+        if self.quantised {
+            code * PerWheel::splat(self.step)
         } else {
             code
-        };
-        code * self.step
+        }
+    }
+
+    /// What the controller reads for the true value `x` with the standard normal sample `n`:
+    /// [`value`](Self::value) of [`code`](Self::code).
+    #[inline]
+    pub fn read(&self, x: f64, n: f64) -> f64 {
+        self.value(self.code(PerWheel::splat(x), PerWheel::splat(n))).0[0]
     }
 }
 
@@ -170,10 +198,18 @@ mod tests {
         assert_eq!(c.read(28.0, 0.0), 1835.0 * c.step); // 28/0.0152587890625 = 1835.008
         assert_eq!(c.read(0.5 * c.step + 1e-9, 0.0), c.step);
         assert_eq!(c.read(-3.4 * c.step, 0.0), -3.0 * c.step);
+        // Ties go to the even code; the codes are whole numbers, the value their multiple of q.
+        assert_eq!(c.read(2.5 * c.step, 0.0), 2.0 * c.step);
+        assert_eq!(c.read(-3.5 * c.step, 0.0), -4.0 * c.step);
+        assert_eq!(c.code(PerWheel::new(28.0, -28.0), PerWheel::default()).0, [1835.0, -1835.0]);
+        assert_eq!(c.value(PerWheel::new(1835.0, -2.0)).0, [1835.0 * c.step, -2.0 * c.step]);
+        assert!(c.quantised());
         // The range: ±10 V at the ADC is ±500 V at the probe; the top code is 500 V − q.
         assert_eq!(c.read(1e4, 0.0), 32_767.0 * c.step);
         assert_eq!(c.read(-1e4, 0.0), -500.0);
         assert!(c.read(f64::NAN, 0.0).is_nan());
+        assert_eq!(c.read(f64::INFINITY, 0.0), 32_767.0 * c.step);
+        assert_eq!(c.read(-1e300, 0.0), -500.0);
     }
 
     #[test]

@@ -11,12 +11,14 @@
 //! c = ⌊θ·N/(2π)⌋   (so 0 ≤ θ − c·2π/N < 2π/N: within one count of the truth),
 //! ```
 //!
-//! and the speed level, every T = n·dt, estimates ω̂ = (c_k − c_{k−n})·2π/(N·T), the mean
-//! speed over its last period to within a count; a first-order filter of time constant T_f,
-//! discretised exactly at T (y ← a·y + (1 − a)·ω̂, a = e^(−T/T_f)), may smooth it.
+//! held in a free-running 32-bit register that wraps around (the software takes differences
+//! modulo 2³²). The speed level, every T = n·dt, estimates ω̂ = (c_k − c_{k−n})·2π/(N·T), the
+//! mean speed over its last period to within a count, as the sum of the per-tick increments;
+//! a first-order filter of time constant T_f, discretised exactly at T
+//! (y ← a·y + (1 − a)·ω̂, a = e^(−T/T_f)), may smooth it.
 
 use crate::error::{non_negative, positive, ConfigError, Reason, Result};
-use crate::math::{exp, floor_fast as floor};
+use crate::math::exp;
 use crate::wheels::PerWheel;
 
 /// Where the encoder sits.
@@ -48,7 +50,7 @@ impl Encoder {
         }
         positive("sensors.gear_ratio", self.gear_ratio)?;
         let n = self.counts_per_wheel_rev();
-        // Below 2⁴⁰ counts per revolution, counts stay exact in a double for 2¹³ revolutions.
+        // Below 2⁴⁰ counts per revolution, θ·N/(2π) resolves whole counts for 2¹³ revolutions.
         if !(n.is_finite() && n < 1_099_511_627_776.0) {
             return Err(ConfigError::new("sensors.gear_ratio", self.gear_ratio, Reason::OutOfRange));
         }
@@ -70,76 +72,66 @@ impl Encoder {
     }
 }
 
-/// Both wheels' counters: counts per wheel radian, or exact angles when there is no encoder.
+/// Both wheels' counters (the hardware): counts per wheel radian.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Counters {
-    /// Counts per wheel radian N/(2π); 0 for exact angles.
+    /// Counts per wheel radian N/(2π).
     per_rad: f64,
-    /// Wheel radians per count 2π/N.
-    per_count: f64,
 }
 
 impl Counters {
-    /// Counters of `encoder` (`None`: exact angles).
-    pub fn new(encoder: Option<&Encoder>) -> Self {
-        match encoder {
-            Some(e) => Self {
-                per_rad: e.counts_per_wheel_rev() / core::f64::consts::TAU,
-                per_count: e.count_angle(),
-            },
-            None => Self { per_rad: 0.0, per_count: 0.0 },
-        }
+    /// The counters of `encoder`.
+    pub fn new(encoder: &Encoder) -> Self {
+        Self { per_rad: encoder.counts_per_wheel_rev() / core::f64::consts::TAU }
     }
 
-    /// Whether angles are quantised.
-    pub fn quantised(&self) -> bool {
-        self.per_rad > 0.0
-    }
-
-    /// The counter readings c_j = ⌊θ_j·N/(2π)⌋ of true angles `theta` (rad), as whole numbers
-    /// (exact in a double up to 2⁵³ counts); `theta` itself without an encoder.
+    /// The counter registers c_j = ⌊θ_j·N/(2π)⌋ of the true angles `theta` (rad), wrapping
+    /// modulo 2³² as a free-running 32-bit hardware counter does (a NaN angle reads 0: a counter
+    /// holds a number whatever happens).
     #[inline]
-    pub fn counts(&self, theta: PerWheel) -> PerWheel {
-        if !self.quantised() {
-            return theta;
-        }
-        theta.map(|t| floor(t * self.per_rad))
-    }
-
-    /// The wheel angle of one count (of one unit of [`counts`](Self::counts)), rad: 2π/N, or 1
-    /// without an encoder.
-    pub fn per_count(&self) -> f64 {
-        if self.quantised() {
-            self.per_count
-        } else {
-            1.0
-        }
+    pub fn counts(&self, theta: [f64; 2]) -> [i32; 2] {
+        theta.map(|t| floor_to_i64(t * self.per_rad) as i32)
     }
 }
 
-/// The speed estimate: count (or exact angle) differences over the speed level's period,
-/// then the optional filter. Fires on its own count-down, aligned with the controller's speed
-/// level as seen through the sample delay.
+/// ⌊x⌋ as an integer for |x| < 2⁶³ (saturating beyond, 0 for NaN), by a truncating conversion
+/// and one correction.
+#[inline(always)]
+fn floor_to_i64(x: f64) -> i64 {
+    let t = x as i64;
+    t - i64::from((t as f64) > x)
+}
+
+/// Wheel-angle increments of counter readings, in counts: c_k − c_{k−1} modulo 2³² (exact for
+/// fewer than 2³¹ counts per sample, whatever the counters' wrap-arounds).
+#[inline(always)]
+pub fn count_increments(now: [i32; 2], before: [i32; 2]) -> PerWheel {
+    PerWheel([f64::from(now[0].wrapping_sub(before[0])), f64::from(now[1].wrapping_sub(before[1]))])
+}
+
+/// The speed estimate (software): the wheel-angle increments (in counts, or in radians without
+/// an encoder) summed over the speed level's period T and scaled, then the optional filter. It
+/// fires on its own count-down, on the ticks the controller's speed level runs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpeedEstimator {
     period: u32,
     first: u32,
     left: u32,
-    /// One count's angle over T, rad/s per count.
+    /// One increment unit's angle over T: rad/s per count (or per rad).
     scale: f64,
     /// Filter coefficient a = e^(−T/T_f) (0: no filter).
     a: f64,
-    /// The counter readings when it last fired.
-    at_fire: PerWheel,
+    /// The increments since it last fired.
+    sum: PerWheel,
     /// The estimate, rad/s.
     speed: PerWheel,
 }
 
 impl SpeedEstimator {
-    /// An estimator of counts worth `per_count` rad each, over `period` base ticks of `dt` s,
-    /// first firing at sample tick `first` (< `period`), with filter time constant `filter_s`
-    /// (0 = none).
-    pub fn new(per_count: f64, period: u32, first: u32, dt: f64, filter_s: f64) -> Result<Self> {
+    /// An estimator of increments worth `per_unit` rad each, over `period` base ticks of `dt` s,
+    /// first firing at tick `first` (taken modulo `period`), with filter time constant
+    /// `filter_s` (0 = none).
+    pub fn new(per_unit: f64, period: u32, first: u32, dt: f64, filter_s: f64) -> Result<Self> {
         let period = period.max(1);
         let t = f64::from(period) * dt;
         non_negative("sensors.speed_filter", filter_s)?;
@@ -148,27 +140,28 @@ impl SpeedEstimator {
             period,
             first: first % period,
             left: first % period,
-            scale: per_count / t,
+            scale: per_unit / t,
             a,
-            at_fire: PerWheel::default(),
+            sum: PerWheel::default(),
             speed: PerWheel::default(),
         })
     }
 
-    /// Back to rest with the counter readings `counts`.
-    pub fn reset(&mut self, counts: PerWheel) {
+    /// Back to rest.
+    pub fn reset(&mut self) {
         self.left = self.first;
-        self.at_fire = counts;
+        self.sum = PerWheel::default();
         self.speed = PerWheel::default();
     }
 
-    /// One sample of the counter readings; returns the estimate (rad/s), held between firings.
+    /// One tick's increments; returns the estimate (rad/s), held between firings.
     #[inline]
-    pub fn sample(&mut self, counts: PerWheel) -> PerWheel {
+    pub fn sample(&mut self, increments: PerWheel) -> PerWheel {
+        self.sum += increments;
         if self.left == 0 {
             self.left = self.period - 1;
-            let raw = (counts - self.at_fire) * PerWheel::splat(self.scale);
-            self.at_fire = counts;
+            let raw = self.sum * PerWheel::splat(self.scale);
+            self.sum = PerWheel::default();
             self.speed = if self.a > 0.0 {
                 self.speed * PerWheel::splat(self.a) + raw * PerWheel::splat(1.0 - self.a)
             } else {
@@ -207,12 +200,19 @@ mod tests {
     #[test]
     fn angles_are_floored_to_whole_counts() {
         // 4 counts per wheel revolution: one count is π/2.
-        let c = Counters::new(Some(&Encoder { counts_per_rev: 4, mount: Mount::Wheel, gear_ratio: 1.0 }));
-        assert_eq!(c.per_count(), core::f64::consts::FRAC_PI_2);
-        assert_eq!(c.counts(PerWheel::new(1.0, -0.1)).0, [0.0, -1.0]); // 1 rad: count 0; −0.1 rad: −1
-        assert_eq!(c.counts(PerWheel::new(3.2, 7.0)).0, [2.0, 4.0]);
-        let exact = Counters::new(None);
-        assert_eq!((exact.counts(PerWheel::new(1.0, -0.1)).0, exact.per_count()), ([1.0, -0.1], 1.0));
+        let c = Counters::new(&Encoder { counts_per_rev: 4, mount: Mount::Wheel, gear_ratio: 1.0 });
+        assert_eq!(c.counts([1.0, -0.1]), [0, -1]); // 1 rad: count 0; −0.1 rad: −1
+        assert_eq!(c.counts([3.2, 7.0]), [2, 4]);
+        assert_eq!(c.counts([-core::f64::consts::FRAC_PI_2, 0.0]), [-1, 0]);
+        assert_eq!(c.counts([f64::NAN, -0.0]), [0, 0]);
+        // The register wraps modulo 2³²; differences stay exact across the wrap.
+        let big = Counters::new(&Encoder { counts_per_rev: 1, mount: Mount::Wheel, gear_ratio: 1.0 });
+        let tau = core::f64::consts::TAU;
+        let (a, b) =
+            (big.counts([(2f64.powi(31) - 2.0) * tau, 0.0]), big.counts([(2f64.powi(31) + 3.0) * tau, 0.0]));
+        assert_eq!((a[0], b[0]), (i32::MAX - 1, i32::MIN + 3));
+        assert_eq!(count_increments(b, a).0, [5.0, 0.0]);
+        assert_eq!(count_increments([-3, 7], [2, 7]).0, [-5.0, 0.0]);
     }
 
     #[test]
@@ -222,16 +222,16 @@ mod tests {
         let mut s = SpeedEstimator::new(1.0, 4, 2, 1e-3, 0.0).unwrap();
         let mut out = [0.0; 12];
         for (k, o) in out.iter_mut().enumerate() {
-            *o = s.sample(PerWheel::splat(0.5 * k as f64)).0[0];
+            // Tick 0's increment is 0 (the angle was 0 at rest before the start).
+            *o = s.sample(PerWheel::splat(if k == 0 { 0.0 } else { 0.5 })).0[0];
         }
-        // Tick 2 fires first: (1.0 − 0)/4 ms = 250 (the angle was 0 at rest before the start).
+        // Tick 2 fires first: (1.0 − 0)/4 ms = 250.
         assert_eq!(out, [0.0, 0.0, 250.0, 250.0, 250.0, 250.0, 500.0, 500.0, 500.0, 500.0, 500.0, 500.0]);
         // A filter at T_f = T: a = e^(−1); the first firing gives (1 − a)·250.
         let mut f = SpeedEstimator::new(1.0, 4, 0, 1e-3, 4e-3).unwrap();
         let a = (-1.0f64).exp();
         assert_eq!(f.filter_coefficient(), a);
-        f.sample(PerWheel::splat(0.0));
-        for _ in 1..4 {
+        for _ in 0..4 {
             f.sample(PerWheel::splat(0.0));
         }
         let y = f.sample(PerWheel::splat(1.0)).0[0];
@@ -240,9 +240,12 @@ mod tests {
         // Counts of 2π/8 rad over 4 ms: 3 counts are 3·(π/4)/4e-3 rad/s.
         let mut c = SpeedEstimator::new(core::f64::consts::FRAC_PI_4, 4, 0, 1e-3, 0.0).unwrap();
         c.sample(PerWheel::splat(0.0));
-        for _ in 1..4 {
-            c.sample(PerWheel::splat(2.0));
+        for d in [2.0, 0.0, 0.0] {
+            c.sample(PerWheel::splat(d));
         }
-        assert_eq!(c.sample(PerWheel::splat(3.0)).0[0], 3.0 * (core::f64::consts::FRAC_PI_4 / 4e-3));
+        assert_eq!(c.sample(PerWheel::splat(1.0)).0[0], 3.0 * (core::f64::consts::FRAC_PI_4 / 4e-3));
+        // Back to rest: the sum and the estimate start again from 0, on the same phase.
+        c.reset();
+        assert_eq!(c.sample(PerWheel::splat(2.0)).0[0], 2.0 * (core::f64::consts::FRAC_PI_4 / 4e-3));
     }
 }

@@ -1,33 +1,49 @@
 //! The measurement chain between the plant and the controller: what a robot's sensors and
 //! drivers do to the signals (docs/model.md §9).
 //!
-//! Per tick, from the true plant state at t_k (the plant's side of the seam):
-//! 1. **encoders** ([`encoder`]): wheel angles θ_j quantised to whole counts; the wheel speeds
-//!    from count differences over the speed level's period, optionally filtered
-//!    ([`SpeedSource::Encoder`]), or the true speeds ([`SpeedSource::Truth`]);
-//! 2. **pose** ([`odometry`]): the true pose ([`PoseSource::Truth`], an external tracker) or the
-//!    pose integrated from the measured wheel-angle increments ([`PoseSource::Odometry`]);
-//! 3. **ADC channels** ([`adc`]) for the converters' output voltages and inductor currents:
+//! It has two halves, with a [`RawSample`] between them: what a board's drivers read.
+//!
+//! **The hardware** ([`Hardware`]: simulated sensors and latencies), per tick, from the true
+//! plant state at t_k:
+//! 1. **encoder counters** ([`encoder`]): the wheel angles θ_j as whole counts in free-running
+//!    32-bit registers (or the exact angle increments without an encoder);
+//! 2. **ADC channels** ([`adc`]) for the converters' output voltages and inductor currents:
 //!    offset, white Gaussian noise ([`noise`], one seeded generator per run), quantisation and
-//!    range;
-//! 4. a **sample delay** ([`delay`]): the controller at tick k sees the sample of t_{k−d}.
+//!    range, giving codes;
+//! 3. the true pose (an external tracker) and wheel speeds (tachometers), for the sources that
+//!    use them;
+//! 4. a **sample delay** ([`delay`]): the software at tick k receives the sample of t_{k−d};
 //!
 //! and on the way back an **actuation delay**: the command chosen at tick k is applied to the
 //! plant over [t_{k+d}, t_{k+d+1}) (d = 1: "sample at t_k, apply at t_{k+1}").
 //!
-//! Every part is optional; with all of them off ([`SensorConfig::ideal`]) the controller reads
-//! the plant's state itself, bit for bit as before. Allocation-free, constant work per tick.
-//! Metrics are always computed on the true signals, never on these.
+//! **The software** ([`Decoder`]: what runs on the robot's computer), per tick, from the raw
+//! sample: count differences into wheel-angle increments; the wheel speeds from the increments
+//! over the speed level's period, optionally filtered ([`SpeedSource::Encoder`]), or the
+//! tachometers' ([`SpeedSource::Truth`]); the pose from odometry on the increments
+//! ([`PoseSource::Odometry`], [`odometry`]) or the tracker's ([`PoseSource::Truth`]); codes
+//! into volts and amperes.
+//!
+//! A simulation runs both ([`MeasurementChain`]); a board runs the decoder on its own readings
+//! (the C API's `ddwmr_controller_step_raw` does). Every part is optional; with all of them off
+//! ([`SensorConfig::ideal`]) the controller reads the plant's state itself, bit for bit as
+//! before. Allocation-free, constant work per tick. Metrics are always computed on the true
+//! signals, never on these.
 
 pub mod adc;
+pub mod decoder;
 pub mod delay;
 pub mod encoder;
+pub mod hardware;
 pub mod noise;
+mod noise_tables;
 pub mod odometry;
 
 pub use adc::{AdcChannel, Which};
+pub use decoder::Decoder;
 pub use delay::{DelayLine, MAX_DELAY};
 pub use encoder::{Counters, Encoder, Mount, SpeedEstimator};
+pub use hardware::Hardware;
 pub use noise::Gaussian;
 pub use odometry::Odometry;
 
@@ -38,8 +54,6 @@ use crate::io::Command;
 use crate::params::Robot;
 use crate::plant::PlantState;
 use crate::pose::{Pose, Trig};
-use crate::wheels::PerWheel;
-use adc::Coded;
 
 /// Where the controller's wheel speeds come from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -164,6 +178,29 @@ impl SensorConfig {
     }
 }
 
+/// What the robot's sensors deliver at one sample instant, before any software: what a board's
+/// drivers read. [`Hardware::sense`] produces it from the plant's true state; on a robot the
+/// user's drivers fill it and [`Decoder::decode`] turns it into a measurement. Index 0 = right.
+/// Which fields are read depends on the [`SensorConfig`]; the others are ignored.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RawSample {
+    /// With an encoder: the counter registers c_j (counts, free-running, wrapping modulo 2³²;
+    /// only their differences matter).
+    pub counts: [i32; 2],
+    /// Without an encoder: the wheel-angle increments since the previous sample, rad.
+    pub dtheta: [f64; 2],
+    /// Output voltages: the ADC codes of a quantised channel (whole numbers), else volts.
+    pub v: [f64; 2],
+    /// Inductor currents: the ADC codes of a quantised channel, else amperes.
+    pub i: [f64; 2],
+    /// With [`PoseSource::Truth`]: the pose (an external tracker)…
+    pub pose: Pose,
+    /// …and sin, cos of its heading.
+    pub trig: Trig,
+    /// With [`SpeedSource::Truth`]: the wheel speeds (tachometers), rad/s.
+    pub omega: [f64; 2],
+}
+
 /// What the controller receives on one tick: the measurement and the sin and cos of its heading.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Sample {
@@ -173,28 +210,20 @@ pub struct Sample {
     pub trig: Trig,
 }
 
-/// The measurement chain's state: allocation-free, constant work per [`sample`](Self::sample).
+/// The whole chain of a simulation, [`Hardware`] then [`Decoder`]: allocation-free, constant
+/// work per [`sample`](Self::sample).
 #[derive(Debug, Clone, PartialEq)]
 pub struct MeasurementChain {
     cfg: SensorConfig,
     ideal: bool,
-    counters: Counters,
-    /// Counter readings (exact angles without an encoder) at the last sample.
-    last_counts: PerWheel,
-    speed: Option<SpeedEstimator>,
-    odometry: Option<Odometry>,
-    adc: [Option<Coded>; 2],
-    noise: Gaussian,
-    seed: u64,
-    start: Pose,
-    samples: DelayLine<Sample>,
-    commands: DelayLine<Command>,
+    hardware: Hardware,
+    decoder: Decoder,
 }
 
 impl MeasurementChain {
     /// The chain of `cfg` (validated here) for a controller whose levels run in `rates` at base
-    /// step `dt` (the speed estimate follows the speed level's period and phase), on a robot of
-    /// the nominal geometry `robot` starting at `start`, with the noise of `seed`.
+    /// step `dt` (the speed estimate fires with the speed level), on a robot of the nominal
+    /// geometry `robot` starting at `start`, with the noise of `seed`.
     pub fn new(
         cfg: &SensorConfig,
         rates: &RateGroups,
@@ -204,49 +233,21 @@ impl MeasurementChain {
         seed: u64,
     ) -> Result<Self> {
         let cfg = cfg.validated()?;
-        let counters = Counters::new(cfg.encoder.as_ref());
-        let speed = match cfg.speed {
-            SpeedSource::Truth => None,
-            SpeedSource::Encoder => {
-                let (n, p) = (rates.divisor[1].max(1), rates.phase[1]);
-                let first = (i64::from(p) - i64::from(cfg.sample_delay)).rem_euclid(i64::from(n)) as u32;
-                Some(SpeedEstimator::new(counters.per_count(), n, first, dt, cfg.speed_filter)?)
-            }
-        };
-        let odometry = match cfg.pose {
-            PoseSource::Truth => None,
-            PoseSource::Odometry => Some(Odometry::new(robot, start)),
-        };
         Ok(Self {
             ideal: cfg.is_ideal(),
-            counters,
-            last_counts: PerWheel::default(),
-            speed,
-            odometry,
-            adc: [cfg.adc_v.as_ref().map(Coded::new), cfg.adc_i.as_ref().map(Coded::new)],
-            noise: Gaussian::new(seed),
-            seed,
-            start,
-            samples: DelayLine::new(cfg.sample_delay, Sample::default()),
-            commands: DelayLine::new(cfg.actuation_delay, Command::SAFE),
+            hardware: Hardware::new(&cfg, seed)?,
+            decoder: Decoder::new(&cfg, rates, dt, robot, start)?,
             cfg,
         })
     }
 
-    /// Back to the start: the robot at rest in the state `rest` (what the controller reads until
-    /// the first sample has come through the delay), heading trigonometry `trig`; the noise
-    /// restarts from the seed and every command in flight is the safe state.
-    pub fn reset(&mut self, rest: &PlantState, trig: Trig) {
-        self.noise = Gaussian::new(self.seed);
-        self.last_counts = self.counters.counts(PerWheel(rest.theta));
-        if let Some(s) = self.speed.as_mut() {
-            s.reset(self.last_counts);
-        }
-        if let Some(o) = self.odometry.as_mut() {
-            o.reset(self.start);
-        }
-        self.samples.fill(Sample { m: rest.measurement(), trig });
-        self.commands.fill(Command::SAFE);
+    /// Back to the start: the robot at rest in the state `rest` with heading trigonometry
+    /// `trig` and wheel angles `theta` (what the software receives until the first sample has
+    /// come through the delay: its reading without noise); the noise restarts from the seed and
+    /// every command in flight is the safe state.
+    pub fn reset(&mut self, rest: &PlantState, trig: Trig, theta: [f64; 2]) {
+        let raw = self.hardware.reset(rest, trig, theta);
+        self.decoder.reset(&raw);
     }
 
     /// Whether every part is off (the controller may read the plant state directly).
@@ -260,55 +261,30 @@ impl MeasurementChain {
         &self.cfg
     }
 
-    /// Samples the true state `st` at t_k (heading trigonometry `trig`; `increments` are the
-    /// exact wheel-angle increments since the previous sample, rad) and returns what the
-    /// controller sees on this tick (the sample of `sample_delay` ticks ago). Once per tick.
-    #[inline]
-    pub fn sample(&mut self, st: &PlantState, trig: Trig, increments: [f64; 2]) -> Sample {
-        let counts = self.counters.counts(PerWheel(st.theta));
-        let inc = if self.counters.quantised() {
-            (counts - self.last_counts) * PerWheel::splat(self.counters.per_count())
-        } else {
-            PerWheel(increments)
-        };
-        self.last_counts = counts;
-        let omega = match self.speed.as_mut() {
-            Some(s) => s.sample(counts).0,
-            None => st.omega,
-        };
-        let (pose, trig) = match self.odometry.as_mut() {
-            Some(o) => {
-                o.advance(inc);
-                o.get()
-            }
-            None => (st.pose, trig),
-        };
-        let v = self.read(0, st.v);
-        let i = self.read(1, st.i);
-        self.samples.push(Sample { m: Measurement { pose, omega, v, i }, trig })
+    /// The hardware half.
+    pub fn hardware(&self) -> &Hardware {
+        &self.hardware
     }
 
-    /// Channel `c` (0: voltages, 1: currents) of both wheels.
+    /// The software half.
+    pub fn decoder(&self) -> &Decoder {
+        &self.decoder
+    }
+
+    /// Samples the true state `st` at t_k (heading trigonometry `trig`, wheel angles `theta`;
+    /// `dtheta` are the exact wheel-angle increments since the previous sample, rad) and returns
+    /// what the controller sees on this tick. Once per tick.
     #[inline]
-    fn read(&mut self, c: usize, x: [f64; 2]) -> [f64; 2] {
-        match &self.adc[c & 1] {
-            None => x,
-            Some(a) => {
-                let n = if a.noise > 0.0 { self.noise.pair() } else { [0.0; 2] };
-                [a.read(x[0], n[0]), a.read(x[1], n[1])]
-            }
-        }
+    pub fn sample(&mut self, st: &PlantState, trig: Trig, theta: [f64; 2], dtheta: [f64; 2]) -> Sample {
+        let raw = self.hardware.sense(st, trig, theta, dtheta);
+        self.decoder.decode(&raw)
     }
 
     /// The command to apply on this tick, given the one chosen now (`actuation_delay` ticks
     /// later it is applied).
     #[inline]
     pub fn actuate(&mut self, cmd: Command) -> Command {
-        if self.cfg.actuation_delay == 0 {
-            cmd
-        } else {
-            self.commands.push(cmd)
-        }
+        self.hardware.actuate(cmd)
     }
 }
 
@@ -322,7 +298,7 @@ mod tests {
         let robot = Params::default().robot;
         let mut c =
             MeasurementChain::new(cfg, &RateGroups::default(), 2e-5, &robot, Pose::default(), seed).unwrap();
-        c.reset(&PlantState::default(), Trig::default());
+        c.reset(&PlantState::default(), Trig::default(), [0.0; 2]);
         c
     }
 
@@ -351,11 +327,10 @@ mod tests {
             i: [1.0, -2.0],
             v: [3.0, 4.0],
             omega: [5.0, 6.0],
-            theta: [7.0, 8.0],
             ..PlantState::default()
         };
         let trig = Trig::of(0.3);
-        let s = c.sample(&st, trig, [0.0; 2]);
+        let s = c.sample(&st, trig, [7.0, 8.0], [0.1, 0.2]);
         assert_eq!((s.m, s.trig), (st.measurement(), trig));
         let cmd = Command { u: [1.0, 0.0], duty: [0.3, 0.7] };
         assert_eq!(c.actuate(cmd), cmd);
@@ -368,7 +343,7 @@ mod tests {
         let mut seen = [0.0; 5];
         for (k, s) in seen.iter_mut().enumerate() {
             let st = PlantState { v: [k as f64 + 1.0, 0.0], ..PlantState::default() };
-            *s = c.sample(&st, Trig::default(), [0.0; 2]).m.v[0];
+            *s = c.sample(&st, Trig::default(), [0.0; 2], [0.0; 2]).m.v[0];
         }
         assert_eq!(seen, [0.0, 0.0, 1.0, 2.0, 3.0]); // the rest state, then t_0, t_1, t_2
         let on = Command { u: [1.0, 1.0], duty: [1.0, 1.0] };
@@ -384,7 +359,7 @@ mod tests {
             let mut c = chain(&cfg, seed);
             let mut out = [[0.0; 4]; 50];
             for o in &mut out {
-                let s = c.sample(&st, Trig::default(), [0.0; 2]).m;
+                let s = c.sample(&st, Trig::default(), [0.0; 2], [0.0; 2]).m;
                 *o = [s.v[0], s.v[1], s.i[0], s.i[1]];
             }
             (out, c)
@@ -394,9 +369,35 @@ mod tests {
         let (z, _) = run(4);
         assert_eq!(a, b);
         assert_ne!(a, z);
-        ca.reset(&PlantState::default(), Trig::default());
-        let again = ca.sample(&st, Trig::default(), [0.0; 2]).m;
+        ca.reset(&PlantState::default(), Trig::default(), [0.0; 2]);
+        let again = ca.sample(&st, Trig::default(), [0.0; 2], [0.0; 2]).m;
         assert_eq!([again.v[0], again.v[1], again.i[0], again.i[1]], a[0]);
+    }
+
+    #[test]
+    fn the_halves_meet_at_the_raw_sample() {
+        // The hardware's raw sample, decoded by a decoder of the same configuration, is what the
+        // chain gives: the decoder is all a board needs to run on its own readings.
+        let cfg = SensorConfig::prototype();
+        let robot = Params::default().robot;
+        let rates = RateGroups::default();
+        let mut chain = chain(&cfg, 9);
+        let mut hw = Hardware::new(&cfg, 9).unwrap();
+        let mut dec = Decoder::new(&cfg, &rates, 2e-5, &robot, Pose::default()).unwrap();
+        dec.reset(&hw.reset(&PlantState::default(), Trig::default(), [0.0; 2]));
+        assert!(dec.counts() && dec.codes(0) && dec.codes(1));
+        let mut p = Plant::new(PlantModel::Coupled, Params::default(), 50_000.0, Pose::default()).unwrap();
+        for k in 0..20_000u32 {
+            let (st, trig, th, d) = (p.state(), p.heading_trig(), p.wheel_angles(), p.wheel_increments());
+            let raw = hw.sense(&st, trig, th, d);
+            // Codes are whole numbers within the 16-bit range; counts are the floored angles.
+            for x in raw.v.iter().chain(&raw.i) {
+                assert!(x.fract() == 0.0 && (-32_768.0..=32_767.0).contains(x), "tick {k}: {x}");
+            }
+            assert_eq!(Some(raw.counts), hw.counts(th));
+            assert_eq!(dec.decode(&raw), chain.sample(&st, trig, th, d), "tick {k}");
+            p.step([f64::from(k % 3 != 0), f64::from(k % 4 == 0)]);
+        }
     }
 
     #[test]
@@ -407,7 +408,7 @@ mod tests {
         let mut c = chain(&cfg, 0);
         for k in 0..200_000u32 {
             let st = p.state();
-            let s = c.sample(&st, p.heading_trig(), p.wheel_increments());
+            let s = c.sample(&st, p.heading_trig(), p.wheel_angles(), p.wheel_increments());
             assert_eq!((s.m.pose, s.trig), (st.pose, p.heading_trig()), "tick {k}");
             p.step([f64::from(k % 3 != 0), f64::from(k % 4 == 0)]);
         }
@@ -428,7 +429,7 @@ mod tests {
         let (r, l) = (Params::default().robot.r, Params::default().robot.l);
         for k in 0..100_000u32 {
             let st = p.state();
-            let s = c.sample(&st, p.heading_trig(), p.wheel_increments());
+            let s = c.sample(&st, p.heading_trig(), p.wheel_angles(), p.wheel_increments());
             // Odometry's heading is r/(2l)·(θ_q,r − θ_q,l): each quantised angle is within one
             // count below the truth.
             let dphi = (s.m.pose.phi - st.pose.phi).abs();
