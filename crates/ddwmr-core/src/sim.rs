@@ -236,7 +236,8 @@ impl Simulation {
 
     /// Advances one base tick and returns its record.
     pub fn step(&mut self) -> Record {
-        // One branch per tick on the chain; each path is the step without the other's work.
+        // One branch per tick on the chain; each path is the step without the other's work (with
+        // ideal sensors, the code before the chain existed).
         if self.chain.is_ideal() {
             self.step_through::<false>()
         } else {

@@ -273,7 +273,9 @@ impl Controller {
     ///
     /// A non-finite measurement is caught by the same check as a non-finite result, after the
     /// levels ran on it: what they computed is discarded and the safe state latched.
-    #[inline]
+    // Always: the closed loop instantiates its step twice (with and without the measurement
+    // chain), and the inliner would otherwise leave both copies a call.
+    #[inline(always)]
     pub fn update_with_trig(
         &mut self,
         m: &Measurement,

@@ -424,7 +424,9 @@ impl Plant {
     /// [`step`](Self::step), moving the companion pose along an arc of length `companion_ds`
     /// (m) that turns by `companion_dphi` (rad) in the same instructions (the stepper moves the
     /// reference robot this way: one lane-wise arc update serves both).
-    #[inline]
+    // Always: the closed loop instantiates its step twice (with and without the measurement
+    // chain), and the inliner would otherwise leave both copies a call.
+    #[inline(always)]
     pub fn step_with(&mut self, u: [f64; 2], companion_ds: f64, companion_dphi: f64) {
         let (ds, dphi) = self.advance_wheels(u);
         self.poses.advance_arcs(PerWheel::new(ds, companion_ds), PerWheel::new(dphi, companion_dphi));
