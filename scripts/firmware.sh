@@ -119,8 +119,9 @@ if cargo build -q --release --target thumbv7em-none-eabihf --bin panic_free --fe
 fi
 echo "firmware: panic-free link proof holds (and its negative control fails to link) [$(elapsed)]"
 
-# The C API's archive for a Cortex-M4F (what a C firmware links; the workspace's release profile).
-if ! (cd .. && cargo build -q -p ddwmr-ffi --release --target thumbv7em-none-eabihf "${build_std[@]}") \
+# The C API's archive for a Cortex-M4F (what a C firmware links; the workspace's nostd profile,
+# release that aborts: no_std cannot unwind).
+if ! (cd .. && cargo build -q -p ddwmr-ffi --profile nostd --target thumbv7em-none-eabihf "${build_std[@]}") \
   >target/report/ffi-thumbv7em.log 2>&1; then
   cat target/report/ffi-thumbv7em.log
   echo "FAIL: the C API does not build for thumbv7em-none-eabihf"

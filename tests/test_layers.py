@@ -4,7 +4,7 @@ Layers, bottom up: maths, errors, lanes, poses, parameters, trajectory and scena
 plant and the control code side by side (neither sees the other: controllers get a
 `Measurement`); the I/O seam; the measurement chain (`sensors`, on the plant's side: it reads
 the plant's state and produces the controller's `Measurement`); the closed loop (`sim`,
-`plant_io`) and what reads its records (`metrics`, `hash`); the runtime on top.
+`plant_io`) and what reads its records (`metrics`, `hash`, `trace`); the runtime on top.
 """
 
 from __future__ import annotations
@@ -23,11 +23,12 @@ FORBIDDEN: dict[str, set[str]] = {
     "control": {"plant", "plant_io", "io", "sim", "metrics", "hash", "names", "runtime", "sensors"},
     "plant": {"control", "plant_io", "io", "sim", "metrics", "hash", "names", "runtime", "sensors"},
     "io": {"plant", "plant_io", "sim", "metrics", "hash", "runtime", "sensors"},
-    "sensors": {"sim", "plant_io", "metrics", "hash", "names", "runtime"},
+    "sensors": {"sim", "plant_io", "metrics", "hash", "trace", "names", "runtime"},
     "trajectory": {"control", "plant", "plant_io", "io", "sim", "runtime", "sensors"},
     "scenario": {"control", "plant", "plant_io", "io", "sim", "runtime", "sensors"},
     "params": {"control", "plant", "plant_io", "io", "sim", "trajectory", "scenario", "runtime"},
     "sim": {"runtime"},
+    "trace": {"runtime"},
     "plant_io": {"runtime"},
     "metrics": {"runtime"},
     "hash": {"runtime"},

@@ -36,6 +36,7 @@ pub mod runtime;
 pub mod scenario;
 pub mod sensors;
 pub mod sim;
+pub mod trace;
 pub mod trajectory;
 pub mod wheels;
 

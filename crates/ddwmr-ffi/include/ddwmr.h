@@ -1,7 +1,7 @@
 /*
  * ddwmr C API: the hierarchical tracking controller and the exact-ZOH plant of a differential-drive
  * robot (Buck converters + DC motors), from the Rust core ddwmr-core. Link libddwmr_ffi.a
- * (cargo build -p ddwmr-ffi --release). No allocation: the caller provides DdwmrController and
+ * (cargo build -p ddwmr-ffi --profile nostd). No allocation: the caller provides DdwmrController and
  * DdwmrPlant storage. SI units; index 0 = right wheel, 1 = left. See docs/firmware.md.
  */
 
@@ -87,6 +87,23 @@
 
 // A fraction (a switch state or duty) outside [0, 1].
 #define DDWMR_ERR_NOT_IN_UNIT_INTERVAL -25
+
+// A valid value that makes a quantity derived from it overflow or vanish (a motor's b or J,
+// 1/L of a converter, a PI gain, dt = 1/rate_hz…).
+#define DDWMR_ERR_DERIVED_OUT_OF_RANGE -26
+
+// A value that makes the plant's exact discretisation at the base rate impossible (its
+// dynamics are too fast for the tick); `param` names the value to blame, or `rate_hz`.
+#define DDWMR_ERR_NOT_DISCRETISABLE -27
+
+// Two scenario events set the same quantity of the same converter on one tick.
+#define DDWMR_ERR_SAME_TICK -28
+
+// A name given twice where each may appear once.
+#define DDWMR_ERR_REPEATED -29
+
+// A count above its stated maximum.
+#define DDWMR_ERR_TOO_LARGE -30
 
 // Capacity of `DdwmrError::param`, NUL included.
 #define DDWMR_PARAM_LEN 64

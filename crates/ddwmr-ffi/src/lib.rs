@@ -99,6 +99,18 @@ pub const DDWMR_ERR_UNKNOWN_NAME: i32 = -23;
 pub const DDWMR_ERR_WRONG_LENGTH: i32 = -24;
 /// A fraction (a switch state or duty) outside [0, 1].
 pub const DDWMR_ERR_NOT_IN_UNIT_INTERVAL: i32 = -25;
+/// A valid value that makes a quantity derived from it overflow or vanish (a motor's b or J,
+/// 1/L of a converter, a PI gain, dt = 1/rate_hz…).
+pub const DDWMR_ERR_DERIVED_OUT_OF_RANGE: i32 = -26;
+/// A value that makes the plant's exact discretisation at the base rate impossible (its
+/// dynamics are too fast for the tick); `param` names the value to blame, or `rate_hz`.
+pub const DDWMR_ERR_NOT_DISCRETISABLE: i32 = -27;
+/// Two scenario events set the same quantity of the same converter on one tick.
+pub const DDWMR_ERR_SAME_TICK: i32 = -28;
+/// A name given twice where each may appear once.
+pub const DDWMR_ERR_REPEATED: i32 = -29;
+/// A count above its stated maximum.
+pub const DDWMR_ERR_TOO_LARGE: i32 = -30;
 
 /// Capacity of `DdwmrError::param`, NUL included.
 pub const DDWMR_PARAM_LEN: usize = 64;
@@ -163,6 +175,11 @@ fn reason_status(r: Reason) -> i32 {
         Reason::UnknownName { .. } => DDWMR_ERR_UNKNOWN_NAME,
         Reason::WrongLength { .. } => DDWMR_ERR_WRONG_LENGTH,
         Reason::NotInUnitInterval => DDWMR_ERR_NOT_IN_UNIT_INTERVAL,
+        Reason::Derived { .. } => DDWMR_ERR_DERIVED_OUT_OF_RANGE,
+        Reason::NotDiscretisable => DDWMR_ERR_NOT_DISCRETISABLE,
+        Reason::SameTick => DDWMR_ERR_SAME_TICK,
+        Reason::Repeated => DDWMR_ERR_REPEATED,
+        Reason::TooLarge { .. } => DDWMR_ERR_TOO_LARGE,
     }
 }
 
@@ -206,6 +223,15 @@ pub extern "C" fn ddwmr_status_name(status: i32) -> *const c_char {
         DDWMR_ERR_EMPTY => c"DDWMR_ERR_EMPTY",
         DDWMR_ERR_SHORTER_THAN_TICK => c"DDWMR_ERR_SHORTER_THAN_TICK",
         DDWMR_ERR_OUT_OF_RANGE => c"DDWMR_ERR_OUT_OF_RANGE",
+        DDWMR_ERR_TICK_TOO_LONG => c"DDWMR_ERR_TICK_TOO_LONG",
+        DDWMR_ERR_UNKNOWN_NAME => c"DDWMR_ERR_UNKNOWN_NAME",
+        DDWMR_ERR_WRONG_LENGTH => c"DDWMR_ERR_WRONG_LENGTH",
+        DDWMR_ERR_NOT_IN_UNIT_INTERVAL => c"DDWMR_ERR_NOT_IN_UNIT_INTERVAL",
+        DDWMR_ERR_DERIVED_OUT_OF_RANGE => c"DDWMR_ERR_DERIVED_OUT_OF_RANGE",
+        DDWMR_ERR_NOT_DISCRETISABLE => c"DDWMR_ERR_NOT_DISCRETISABLE",
+        DDWMR_ERR_SAME_TICK => c"DDWMR_ERR_SAME_TICK",
+        DDWMR_ERR_REPEATED => c"DDWMR_ERR_REPEATED",
+        DDWMR_ERR_TOO_LARGE => c"DDWMR_ERR_TOO_LARGE",
         _ => c"unknown status",
     };
     s.as_ptr()

@@ -29,12 +29,13 @@ fn adc_from(obj: &Bound<'_, PyAny>, which: Which) -> PyResult<Option<AdcChannel>
     if obj.is_none() {
         return Ok(None);
     }
+    let n = which.names();
     Ok(Some(AdcChannel {
-        bits: count(obj, "bits", which.bits_param())?,
-        full_scale: attr(obj, "full_scale")?,
-        gain: attr(obj, "gain")?,
-        offset: attr(obj, "offset")?,
-        noise: attr(obj, "noise")?,
+        bits: count(obj, "bits", n[0])?,
+        full_scale: attr(obj, "full_scale", n[1])?,
+        gain: attr(obj, "gain", n[2])?,
+        offset: attr(obj, "offset", n[3])?,
+        noise: attr(obj, "noise", n[4])?,
     }))
 }
 
@@ -44,7 +45,7 @@ pub(crate) fn sensors_from(obj: &Bound<'_, PyAny>) -> PyResult<SensorConfig> {
     let name = |a: &str| -> PyResult<String> { obj.getattr(a)?.extract::<String>() };
     // Mount and gear ratio are checked even without an encoder: nothing given is ignored.
     let mount = parse_name::<Mount>(py, &name("mount")?)?;
-    let gear_ratio = attr(obj, "gear_ratio")?;
+    let gear_ratio = attr(obj, "gear_ratio", "sensors.gear_ratio")?;
     ddwmr_core::error::positive("sensors.gear_ratio", gear_ratio).map_err(config_err)?;
     let encoder = if obj.getattr("counts_per_rev")?.is_none() {
         None
@@ -60,7 +61,7 @@ pub(crate) fn sensors_from(obj: &Bound<'_, PyAny>) -> PyResult<SensorConfig> {
         actuation_delay: count(obj, "actuation_delay", "sensors.actuation_delay")?,
         encoder,
         speed: parse_name::<SpeedSource>(py, &name("speed")?)?,
-        speed_filter: attr(obj, "speed_filter")?,
+        speed_filter: attr(obj, "speed_filter", "sensors.speed_filter")?,
         pose: parse_name::<PoseSource>(py, &name("pose")?)?,
         adc_v: adc_from(&obj.getattr("adc_v")?, Which::Voltage)?,
         adc_i: adc_from(&obj.getattr("adc_i")?, Which::Current)?,

@@ -74,7 +74,8 @@ impl Which {
         self.names()[0]
     }
 
-    fn names(self) -> [&'static str; 5] {
+    /// The parameter names of this channel's fields: bits, full_scale, gain, offset, noise.
+    pub fn names(self) -> [&'static str; 5] {
         match self {
             Which::Voltage => [
                 "sensors.adc_v.bits",
