@@ -244,7 +244,9 @@ impl PosePair {
     }
 
     /// Advances lane j along an arc of length `ds.0[j]` (m) turning by `dphi.0[j]` (rad).
-    #[inline]
+    // Always: inside the plant step, itself forced inline into both copies of the closed loop's
+    // step, the inliner otherwise leaves this a call (+11 instructions a tick).
+    #[inline(always)]
     pub fn advance_arcs(&mut self, ds: PerWheel, dphi: PerWheel) {
         let half = dphi * PerWheel::splat(0.5);
         if !(half.0[0].abs() < SMALL_ANGLE && half.0[1].abs() < SMALL_ANGLE) {

@@ -267,9 +267,11 @@ impl Simulation {
     }
 
     /// Advances one base tick and returns its record.
+    #[inline]
     pub fn step(&mut self) -> Record {
-        // One branch per tick on the chain; each path is the step without the other's work (with
-        // ideal sensors, the code before the chain existed).
+        // One branch per tick on the chain; each path is a function of its own, the step without
+        // the other's work (with ideal sensors, the code before the chain existed: sharing one
+        // body, the two paths cost the ideal one ~20 instructions of spills).
         if self.chain.is_ideal() {
             self.step_through::<false>()
         } else {
@@ -278,7 +280,7 @@ impl Simulation {
     }
 
     /// The step with (`CHAIN`) or without the measurement chain between plant and controller.
-    #[inline(always)]
+    #[inline(never)]
     fn step_through<const CHAIN: bool>(&mut self) -> Record {
         if let Some((r, e)) = self.schedule.due(self.tick) {
             self.plant.set_scales(r, e);
