@@ -23,6 +23,11 @@ runs=$(python3 - <<'PY'
 import json
 for r in json.load(open("tests/golden/record_hashes.json"))["runs"]:
     print(r["scenario"], r["controller"], r["ticks"], r["hash"])
+# The prototype sensors' runs (the C plant has the ideal power stage): raw samples decoded by
+# ddwmr_controller_step_raw.
+for r in json.load(open("tests/golden/prototype_hashes.json"))["runs"]:
+    if r["hardware"] == "sensors":
+        print(f"prototype:{r['seed']}", r["controller"], r["ticks"], r["hash"])
 PY
 )
 # shellcheck disable=SC2086  # one word per argument

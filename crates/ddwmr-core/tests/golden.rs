@@ -158,3 +158,83 @@ fn std_feature_is_what_the_build_asked_for() {
         None => {}
     }
 }
+
+/// The prototype hardware's golden runs (`tests/golden/prototype_hashes.json`): the nominal
+/// scenario over 2 s with the prototype's sensors (noise seed 1), alone ("sensors", what the
+/// C API's closed loop runs: its plant has the ideal stage) and with the prototype's power stage
+/// ("all", what the firmware runs). The records then carry what the controller saw, so the hash
+/// covers the decoded measurements too. Checked here (the `Simulation` and `ControlTask` over
+/// `PlantIo`), by scripts/c_api.sh (C, raw samples through `ddwmr_controller_step_raw`) and by
+/// scripts/firmware.sh (Cortex-M under QEMU). Regenerate as the file above (a deliberate change
+/// of the chain's results, such as its noise generator).
+const PROTOTYPE_FILE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/golden/prototype_hashes.json");
+const PROTOTYPE_TICKS: u64 = 100_000;
+const PROTOTYPE_SEED: u64 = 1;
+
+fn prototype_config(kind: ControllerKind, hardware: &str) -> SimConfig {
+    let stage =
+        if hardware == "all" { ddwmr_core::PowerStage::prototype() } else { ddwmr_core::PowerStage::ideal() };
+    SimConfig {
+        sensors: ddwmr_core::SensorConfig::prototype(),
+        power_stage: stage,
+        seed: PROTOTYPE_SEED,
+        ..SimConfig::paper(kind, RATE_HZ)
+    }
+}
+
+#[test]
+fn prototype_runs_match_the_golden_hashes() {
+    let scenario = Scenario::nominal();
+    let mut computed = Vec::new();
+    for hardware in ["sensors", "all"] {
+        for (kind, ctrl) in kinds() {
+            let cfg = prototype_config(kind, hardware);
+            let mut sim = Simulation::new(cfg, &scenario).unwrap();
+            let io = PlantIo::new(&cfg, &scenario).unwrap();
+            let wd = Watchdog::new(1_000_000).unwrap();
+            let mut task = ControlTask::new(&cfg.controller, &scenario.trajectory, wd, io).unwrap();
+            let (mut hs, mut ht) = (RecordHash::new(), RecordHash::new());
+            for k in 0..PROTOTYPE_TICKS {
+                let r = sim.step();
+                assert!(r.measured.is_some());
+                hs.push(&r);
+                task.step(k * 20_000);
+                ht.push(&task.record());
+            }
+            assert_eq!(hs.finish(), ht.finish(), "{hardware}/{ctrl}: ControlTask over PlantIo");
+            computed.push((hardware, ctrl, hs.finish()));
+        }
+    }
+    let line = |(hw, c, h): &(&str, &str, u64)| {
+        format!(
+            r#"    {{"hardware": "{hw}", "scenario": "nominal", "controller": "{c}", "rate_hz": {RATE_HZ}, "seed": {PROTOTYPE_SEED}, "ticks": {PROTOTYPE_TICKS}, "hash": "{h:016x}"}}"#
+        )
+    };
+    if std::env::var_os("DDWMR_BLESS").is_some() {
+        let about = "RecordHash of the nominal scenario with the prototype's sensors (SensorConfig::prototype, \
+                     noise seed `seed`), alone (hardware \"sensors\") or with PowerStage::prototype (\"all\"); \
+                     the records include what the controller saw. Checked by crates/ddwmr-core/tests/golden.rs, \
+                     scripts/c_api.sh (\"sensors\": raw samples through the C API) and scripts/firmware.sh \
+                     (\"all\", under QEMU).";
+        let runs: Vec<String> = computed.iter().map(line).collect();
+        let doc = format!(
+            "{{\n  \"about\": {},\n  \"regenerate\": {},\n  \"runs\": [\n{}\n  ]\n}}\n",
+            json!(about),
+            json!("DDWMR_BLESS=1 cargo test --release -p ddwmr-core --test golden"),
+            runs.join(",\n")
+        );
+        std::fs::write(PROTOTYPE_FILE, doc).unwrap();
+        return;
+    }
+    let text = std::fs::read_to_string(PROTOTYPE_FILE).unwrap_or_else(|e| panic!("{PROTOTYPE_FILE}: {e}"));
+    let v: Value = serde_json::from_str(&text).unwrap();
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), computed.len());
+    for (hw, c, h) in &computed {
+        let e = runs
+            .iter()
+            .find(|r| r["hardware"] == *hw && r["controller"] == *c)
+            .unwrap_or_else(|| panic!("no golden entry for {hw}/{c}"));
+        assert_eq!(e["hash"].as_str().unwrap(), format!("{h:016x}"), "{hw}/{c}");
+    }
+}

@@ -176,6 +176,24 @@
 // with an ideal stage carries too: its size is fixed, like every core type.
 #define DDWMR_PLANT_SIZE 65536
 
+// `DdwmrSensorConfig::mount`: the encoder on the motor shaft, before the gearbox.
+#define DDWMR_MOUNT_MOTOR 0
+
+// `DdwmrSensorConfig::mount`: the encoder on the wheel.
+#define DDWMR_MOUNT_WHEEL 1
+
+// `DdwmrSensorConfig::speed`: wheel speeds as given (`DdwmrRawSample::omega`, tachometers).
+#define DDWMR_SPEED_TRUTH 0
+
+// `DdwmrSensorConfig::speed`: wheel speeds from the encoder counts.
+#define DDWMR_SPEED_ENCODER 1
+
+// `DdwmrSensorConfig::pose`: the pose as given (`DdwmrRawSample::x, y, phi`, a tracker).
+#define DDWMR_POSE_TRUTH 0
+
+// `DdwmrSensorConfig::pose`: the pose from odometry on the encoder counts.
+#define DDWMR_POSE_ODOMETRY 1
+
 // Robot geometry.
 typedef struct DdwmrRobot {
   // Wheel radius r, m.
@@ -254,6 +272,59 @@ typedef struct DdwmrSegment {
   double w1;
 } DdwmrSegment;
 
+// One ADC channel (both wheels' converters): x̂ = q·round((x + offset + σ·n)/q), saturated at
+// the codes ±2^(bits−1), q = 2·full_scale/(gain·2^bits).
+typedef struct DdwmrAdcChannel {
+  // Nonzero: the channel is modelled; 0: the value is read exactly (the other fields ignored).
+  uint32_t enabled;
+  // Resolution, bits (0: no quantisation, the reading is in SI units).
+  uint32_t bits;
+  // Converter input range ±full_scale, V.
+  double full_scale;
+  // Sensor gain, V per SI unit (V/V for a voltage probe, V/A for a current probe).
+  double gain;
+  // Offset referred to the input, SI units.
+  double offset;
+  // White Gaussian noise σ referred to the input, SI units (simulated hardware only).
+  double noise;
+} DdwmrAdcChannel;
+
+// The measurement chain: what the sensors are and how the software decodes them. All zero
+// except `gear_ratio` = 1 is the ideal chain (`ddwmr_sensor_config_ideal`).
+typedef struct DdwmrSensorConfig {
+  // Sampling delay, ticks (0–15; simulated hardware only).
+  uint32_t sample_delay;
+  // Actuation delay, ticks (0–15; simulated hardware only).
+  uint32_t actuation_delay;
+  // Encoder counts per revolution of its shaft after quadrature; 0: no encoder (increments
+  // come in radians, `DdwmrRawSample::dtheta`).
+  uint32_t counts_per_rev;
+  // `DDWMR_MOUNT_MOTOR` or `DDWMR_MOUNT_WHEEL`.
+  uint32_t mount;
+  // Gearbox ratio, motor turns per wheel turn (used with `DDWMR_MOUNT_MOTOR`).
+  double gear_ratio;
+  // `DDWMR_SPEED_TRUTH` or `DDWMR_SPEED_ENCODER`.
+  uint32_t speed;
+  // `DDWMR_POSE_TRUTH` or `DDWMR_POSE_ODOMETRY`.
+  uint32_t pose;
+  // Time constant of the speed estimate's first-order filter, s (0: none).
+  double speed_filter;
+  // The output-voltage channel.
+  struct DdwmrAdcChannel adc_v;
+  // The inductor-current channel.
+  struct DdwmrAdcChannel adc_i;
+} DdwmrSensorConfig;
+
+// A robot pose.
+typedef struct DdwmrPose {
+  // x, m.
+  double x;
+  // y, m.
+  double y;
+  // Heading φ, rad.
+  double phi;
+} DdwmrPose;
+
 // Everything the controller is built from. Fill it with `ddwmr_controller_config_default`,
 // then change what differs. Fields are only ever appended (see `struct_size`).
 typedef struct DdwmrControllerConfig {
@@ -298,6 +369,11 @@ typedef struct DdwmrControllerConfig {
   uint32_t segment_count;
   // The trajectory: contiguous segments (default: the paper's Table 1, 16.8 s).
   struct DdwmrSegment segments[DDWMR_MAX_SEGMENTS];
+  // Version 2: the measurement chain whose raw samples `ddwmr_controller_step_raw` decodes
+  // (default: ideal, the raw sample's values in SI units are the measurement).
+  struct DdwmrSensorConfig sensors;
+  // Version 2: where the robot starts (the odometry's start pose; default the origin).
+  struct DdwmrPose initial_pose;
 } DdwmrControllerConfig;
 
 // Storage for one controller, provided by the caller (static, stack or inside their own
@@ -388,21 +464,41 @@ typedef struct DdwmrOutput {
   double low[2];
 } DdwmrOutput;
 
+// What a board's drivers read at one sample instant, before any software. Index 0 = right.
+// Which fields are read depends on the `DdwmrSensorConfig`; the others are ignored.
+typedef struct DdwmrRawSample {
+  // Nonzero if this tick's sample arrived; 0 for a dropped sample (the watchdog counts it).
+  uint32_t valid;
+  // With `DDWMR_POSE_TRUTH`: nonzero if `sin_phi`, `cos_phi` hold sin φ and cos φ.
+  uint32_t has_heading_trig;
+  // With an encoder: the counter registers, counts (free-running, wrapping modulo 2³²; only
+  // their differences matter).
+  int32_t counts[2];
+  // Without an encoder: the wheel-angle increments since the previous sample, rad.
+  double dtheta[2];
+  // Output voltages: the ADC codes of a quantised channel (whole numbers), else volts.
+  double v[2];
+  // Inductor currents: the ADC codes of a quantised channel, else amperes.
+  double i[2];
+  // With `DDWMR_POSE_TRUTH`: robot x, m.
+  double x;
+  // Robot y, m.
+  double y;
+  // Heading φ, rad.
+  double phi;
+  // sin φ (if `has_heading_trig`).
+  double sin_phi;
+  // cos φ (if `has_heading_trig`).
+  double cos_phi;
+  // With `DDWMR_SPEED_TRUTH`: wheel speeds, rad/s.
+  double omega[2];
+} DdwmrRawSample;
+
 // A running fingerprint (FNV-1a over 64-bit words of every record field).
 typedef struct DdwmrHash {
   // The fingerprint so far (also the value `ddwmr_hash_finish` returns).
   uint64_t state;
 } DdwmrHash;
-
-// A robot pose.
-typedef struct DdwmrPose {
-  // x, m.
-  double x;
-  // y, m.
-  double y;
-  // Heading φ, rad.
-  double phi;
-} DdwmrPose;
 
 // Every signal of one closed-loop tick, as the Rust `Record` (fields in the same order).
 // Index 0 = right, 1 = left.
@@ -458,6 +554,12 @@ typedef struct DdwmrPlantConfig {
   // discretisations are computed now, so the change costs a table copy in the step (the same
   // bits as computing it then).
   double reserve_r_scales[DDWMR_MAX_RESERVED_SCALES];
+  // Version 2: the simulated sensor hardware behind `ddwmr_plant_sense` (encoder counters,
+  // ADC converters with their noise, the sample delay) and the actuation delay
+  // `ddwmr_plant_step` applies (default: ideal).
+  struct DdwmrSensorConfig sensors;
+  // Version 2: seed of the ADC noise (the same seed gives the same samples).
+  uint64_t seed;
 } DdwmrPlantConfig;
 
 // Storage for one plant, provided by the caller; `ddwmr_plant_init` fills it.
@@ -538,6 +640,35 @@ int32_t ddwmr_controller_step(struct DdwmrController *c,
                               const struct DdwmrMeasurement *m,
                               struct DdwmrOutput *out);
 
+// One tick on a raw sample from the board (`DdwmrRawSample`: counter registers, ADC codes):
+// the decoder of the configuration's `sensors` (count differences, the speed estimate,
+// odometry, codes into volts and amperes; the core's code, as in the Rust simulation) turns it
+// into the measurement, then as `ddwmr_controller_step`. A NULL `raw` or `valid` = 0 counts as
+// a dropped sample (the decoder does not advance). Call `ddwmr_controller_prime_raw` once
+// with the reading at rest first. Constant work, no allocation.
+//
+// # Safety
+// `c` is NULL or an initialised controller; `raw` is NULL or valid; `out` is NULL or valid for
+// writes.
+int32_t ddwmr_controller_step_raw(struct DdwmrController *c,
+                                  const struct DdwmrRawSample *raw,
+                                  struct DdwmrOutput *out);
+
+// Tells the decoder the raw reading at rest, before the first `ddwmr_controller_step_raw`
+// (its counter registers are where the counts start from; odometry restarts at the
+// configuration's `initial_pose`). `ddwmr_controller_reset` restarts from it too.
+//
+// # Safety
+// `c` is NULL or an initialised controller; `raw` is NULL or valid.
+int32_t ddwmr_controller_prime_raw(struct DdwmrController *c, const struct DdwmrRawSample *raw);
+
+// Writes the measurement the controller last ran on (after decoding, for
+// `ddwmr_controller_step_raw`) to `out` (`valid` = 1, its heading's sin/cos computed).
+//
+// # Safety
+// `c` is NULL or an initialised controller; `out` is NULL or valid for writes.
+int32_t ddwmr_controller_measurement(struct DdwmrController *c, struct DdwmrMeasurement *out);
+
 // Back to tick 0 as after init (controller state, fault latch, reference robot, watchdog);
 // the configuration is kept. Constant work.
 //
@@ -570,6 +701,14 @@ void ddwmr_hash_push(struct DdwmrHash *h, const struct DdwmrRecord *r);
 // # Safety
 // `h` is NULL or valid.
 uint64_t ddwmr_hash_finish(const struct DdwmrHash *h);
+
+// Mixes what the controller saw (`ddwmr_controller_measurement`: pose, ω, v, i) into `h`:
+// pushed right after a tick's record, it gives the Rust `Simulation`'s hash of a run with a
+// measurement chain (whose records carry it).
+//
+// # Safety
+// `h` is NULL or an initialised hash; `m` is NULL or valid.
+void ddwmr_hash_push_measured(struct DdwmrHash *h, const struct DdwmrMeasurement *m);
 
 // Exact bytes a plant needs in this build (at most `DDWMR_PLANT_SIZE`).
 size_t ddwmr_plant_size(void);
@@ -623,6 +762,36 @@ int32_t ddwmr_plant_measure(struct DdwmrPlant *p, struct DdwmrMeasurement *out);
 // # Safety
 // `p` is NULL or an initialised plant.
 int32_t ddwmr_plant_reset(struct DdwmrPlant *p);
+
+// Samples the plant now through its simulated sensor hardware (`DdwmrPlantConfig::sensors`)
+// and writes the raw sample the board's software receives on this tick (that of
+// `sample_delay` ticks ago) to `out`: what `ddwmr_controller_step_raw` takes. Once per tick,
+// before `ddwmr_plant_step` (the noise generator and the delay line advance with each call).
+//
+// # Safety
+// `p` is NULL or an initialised plant; `out` is NULL or valid for writes.
+int32_t ddwmr_plant_sense(struct DdwmrPlant *p, struct DdwmrRawSample *out);
+
+// Writes the sensors' reading of the plant at rest (no noise) to `out`: what
+// `ddwmr_controller_prime_raw` takes before the first step, and again after a reset.
+//
+// # Safety
+// `p` is NULL or an initialised plant; `out` is NULL or valid for writes.
+int32_t ddwmr_plant_rest_sample(struct DdwmrPlant *p, struct DdwmrRawSample *out);
+
+// Fills `out` with the ideal chain: the controller reads the true signals, no delays.
+//
+// # Safety
+// `out` is NULL or valid for writes.
+int32_t ddwmr_sensor_config_ideal(struct DdwmrSensorConfig *out);
+
+// Fills `out` with the paper's prototype (docs/model.md §9): one-tick actuation delay,
+// E6B2-CWZ6C-class encoders behind the 30:1 gearbox, speed from the counts (filtered),
+// odometry, 16-bit ADC channels with the probes' gains and noise.
+//
+// # Safety
+// `out` is NULL or valid for writes.
+int32_t ddwmr_sensor_config_prototype(struct DdwmrSensorConfig *out);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -171,6 +171,11 @@ pub struct DdwmrControllerConfig {
     pub segment_count: u32,
     /// The trajectory: contiguous segments (default: the paper's Table 1, 16.8 s).
     pub segments: [DdwmrSegment; DDWMR_MAX_SEGMENTS],
+    /// Version 2: the measurement chain whose raw samples `ddwmr_controller_step_raw` decodes
+    /// (default: ideal, the raw sample's values in SI units are the measurement).
+    pub sensors: crate::DdwmrSensorConfig,
+    /// Version 2: where the robot starts (the odometry's start pose; default the origin).
+    pub initial_pose: DdwmrPose,
 }
 
 /// Smallest `struct_size` accepted: where version 1 ends (its last field, `segments`). Fields
@@ -276,6 +281,8 @@ impl DdwmrControllerConfig {
             watchdog_timeout_s: 5e-3,
             segment_count: traj.segments().len() as u32,
             segments,
+            sensors: (&ddwmr_core::sensors::SensorConfig::ideal()).into(),
+            initial_pose: DdwmrPose { x: 0.0, y: 0.0, phi: 0.0 },
         }
     }
 
@@ -412,7 +419,18 @@ mod tests {
     #[test]
     fn default_config_is_the_paper_s_and_converts_losslessly() {
         let c = DdwmrControllerConfig::paper(DDWMR_AVERAGE);
-        assert_eq!(c.struct_size as usize, CONTROLLER_CONFIG_V1);
+        // Version 2 appended the measurement chain and the start pose after version 1's end.
+        assert_eq!(c.struct_size as usize, size_of::<DdwmrControllerConfig>());
+        assert_eq!(core::mem::offset_of!(DdwmrControllerConfig, sensors), CONTROLLER_CONFIG_V1);
+        assert_eq!(c.sensors.to_core().unwrap(), ddwmr_core::sensors::SensorConfig::ideal());
+        // A version-1 caller's struct keeps the defaults (the ideal chain) for them.
+        let mut old = DdwmrControllerConfig::paper(DDWMR_AVERAGE);
+        old.struct_size = CONTROLLER_CONFIG_V1 as u32;
+        old.sensors.pose = 1;
+        // SAFETY: `old` is a whole struct; read_sized reads its first CONTROLLER_CONFIG_V1 bytes.
+        let read =
+            unsafe { read_sized(&old, DdwmrControllerConfig::paper(0), CONTROLLER_CONFIG_V1) }.unwrap();
+        assert_eq!(read.sensors.pose, 0);
         let (cc, traj, wd) = c.core_config().unwrap();
         let mut paper = ControllerConfig { kind: ControllerKind::Average, ..ControllerConfig::default() };
         // b and J are derived again when the controller validates; compare what C sets.

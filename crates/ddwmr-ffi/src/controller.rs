@@ -5,11 +5,13 @@ use core::mem::{align_of, size_of};
 
 use ddwmr_core::pose::Trig;
 use ddwmr_core::runtime::task::Outcome;
+use ddwmr_core::sensors::{Decoder, PoseSource, RawSample};
 use ddwmr_core::{
     Actuators, Command, ControlTask, ControllerConfig, Measurement, Pose, SafeCause, Sensors, Watchdog,
 };
 
 use crate::config::{controller_config_v1, read_sized, DdwmrControllerConfig};
+use crate::sensors::DdwmrRawSample;
 use crate::{report, DdwmrError, DDWMR_ERR_NOT_INITIALISED, DDWMR_ERR_NULL, DDWMR_OK, MAGIC_CONTROLLER};
 
 /// Bytes of `DdwmrController` storage (an upper bound for every target; the library checks it
@@ -80,6 +82,28 @@ pub struct DdwmrMeasurement {
     pub v: [f64; 2],
     /// Inductor currents i_j, A.
     pub i: [f64; 2],
+}
+
+impl DdwmrMeasurement {
+    pub(crate) fn from_core(m: &Measurement) -> Self {
+        let t = Trig::of(m.pose.phi);
+        Self {
+            valid: 1,
+            has_heading_trig: 1,
+            x: m.pose.x,
+            y: m.pose.y,
+            phi: m.pose.phi,
+            sin_phi: t.sin,
+            cos_phi: t.cos,
+            omega: m.omega,
+            v: m.v,
+            i: m.i,
+        }
+    }
+
+    pub(crate) fn to_core(self) -> Measurement {
+        Measurement { pose: Pose::new(self.x, self.y, self.phi), omega: self.omega, v: self.v, i: self.i }
+    }
 }
 
 /// What one step produced: the command and every intermediate signal.
@@ -153,6 +177,12 @@ struct Inner {
     task: ControlTask<Slot>,
     /// Base period, ns (the watchdog's clock advances by it per step).
     period_ns: u64,
+    /// The software half of the measurement chain, for `ddwmr_controller_step_raw`.
+    decoder: Decoder,
+    /// Whether the pose comes from odometry (the decoder's heading sin/cos are then exact).
+    odometry: bool,
+    /// The raw sample at rest given to `ddwmr_controller_prime_raw` (a reset restarts from it).
+    rest: RawSample,
 }
 
 const _: () = assert!(size_of::<Inner>() <= DDWMR_CONTROLLER_SIZE);
@@ -200,13 +230,18 @@ pub unsafe extern "C" fn ddwmr_controller_init(
     }
     // SAFETY: `cfg` is a valid config of `struct_size` bytes (the caller's contract).
     let built = unsafe { read_sized(cfg, DdwmrControllerConfig::paper(0), controller_config_v1()) }
-        .and_then(|c| c.core_config())
-        .and_then(|(cc, traj, wd): (ControllerConfig, _, Watchdog)| {
+        .and_then(|c| Ok((c.core_config()?, c.sensors.to_core()?, c.initial_pose)))
+        .and_then(|((cc, traj, wd), sensors, p): ((ControllerConfig, _, Watchdog), _, _)| {
             let slot = Slot { m: None, trig: None, cmd: Command::SAFE };
             let task = ControlTask::new(&cc, &traj, wd, slot).map_err(|e| DdwmrError::from_config(&e))?;
             // Rates up to 1 GHz: the period stays ≥ 1 ns (rate_hz is validated positive).
             let period_ns = libm::round(1e9 / cc.rate_hz).max(1.0) as u64;
-            Ok(Inner { magic: MAGIC_CONTROLLER, task, period_ns })
+            let start = Pose::new(p.x, p.y, p.phi);
+            let decoder = Decoder::new(&sensors, &cc.rates, 1.0 / cc.rate_hz, &cc.nominal.robot, start)
+                .map_err(|e| DdwmrError::from_config(&e))?;
+            let odometry = sensors.pose == PoseSource::Odometry;
+            let rest = RawSample::default();
+            Ok(Inner { magic: MAGIC_CONTROLLER, task, period_ns, decoder, odometry, rest })
         });
     match built {
         Ok(inner) => {
@@ -249,14 +284,106 @@ pub unsafe extern "C" fn ddwmr_controller_step(
         ),
         _ => (None, None),
     };
+    // SAFETY: `out` is valid for writes (checked non-NULL; the caller's contract).
+    unsafe { out.write(run(inner, meas, trig)) };
+    DDWMR_OK
+}
+
+/// One tick of the task on `meas` (None: dropped) with heading sin/cos `trig` (None: computed).
+fn run(inner: &mut Inner, meas: Option<Measurement>, trig: Option<Trig>) -> DdwmrOutput {
     let now_ns = inner.task.tick().wrapping_mul(inner.period_ns);
     let task = &mut inner.task;
     let io = task.io_mut();
     io.m = meas;
     io.trig = trig;
     let outcome = task.step(now_ns);
+    output(task, outcome)
+}
+
+/// One tick on a raw sample from the board (`DdwmrRawSample`: counter registers, ADC codes):
+/// the decoder of the configuration's `sensors` (count differences, the speed estimate,
+/// odometry, codes into volts and amperes; the core's code, as in the Rust simulation) turns it
+/// into the measurement, then as `ddwmr_controller_step`. A NULL `raw` or `valid` = 0 counts as
+/// a dropped sample (the decoder does not advance). Call `ddwmr_controller_prime_raw` once
+/// with the reading at rest first. Constant work, no allocation.
+///
+/// # Safety
+/// `c` is NULL or an initialised controller; `raw` is NULL or valid; `out` is NULL or valid for
+/// writes.
+#[no_mangle]
+pub unsafe extern "C" fn ddwmr_controller_step_raw(
+    c: *mut DdwmrController,
+    raw: *const DdwmrRawSample,
+    out: *mut DdwmrOutput,
+) -> i32 {
+    // SAFETY: the caller's contract for `c`.
+    let inner = match unsafe { inner(c) } {
+        Ok(i) => i,
+        Err(s) => return s,
+    };
+    if out.is_null() {
+        return DDWMR_ERR_NULL;
+    }
+    // SAFETY: `raw` is NULL or valid (the caller's contract).
+    let (meas, trig) = match unsafe { raw.as_ref() } {
+        Some(r) if r.valid != 0 => {
+            let s = inner.decoder.decode(&r.to_core());
+            // The tracker's sin/cos only if the board gave them; odometry's are exact.
+            let exact = inner.odometry || r.has_heading_trig != 0;
+            (Some(s.m), exact.then_some(s.trig))
+        }
+        _ => (None, None),
+    };
     // SAFETY: `out` is valid for writes (checked non-NULL; the caller's contract).
-    unsafe { out.write(output(task, outcome)) };
+    unsafe { out.write(run(inner, meas, trig)) };
+    DDWMR_OK
+}
+
+/// Tells the decoder the raw reading at rest, before the first `ddwmr_controller_step_raw`
+/// (its counter registers are where the counts start from; odometry restarts at the
+/// configuration's `initial_pose`). `ddwmr_controller_reset` restarts from it too.
+///
+/// # Safety
+/// `c` is NULL or an initialised controller; `raw` is NULL or valid.
+#[no_mangle]
+pub unsafe extern "C" fn ddwmr_controller_prime_raw(
+    c: *mut DdwmrController,
+    raw: *const DdwmrRawSample,
+) -> i32 {
+    // SAFETY: the caller's contract for `c`.
+    let inner = match unsafe { inner(c) } {
+        Ok(i) => i,
+        Err(s) => return s,
+    };
+    // SAFETY: `raw` is NULL or valid (the caller's contract).
+    let Some(r) = (unsafe { raw.as_ref() }) else {
+        return DDWMR_ERR_NULL;
+    };
+    inner.rest = r.to_core();
+    inner.decoder.reset(&inner.rest);
+    DDWMR_OK
+}
+
+/// Writes the measurement the controller last ran on (after decoding, for
+/// `ddwmr_controller_step_raw`) to `out` (`valid` = 1, its heading's sin/cos computed).
+///
+/// # Safety
+/// `c` is NULL or an initialised controller; `out` is NULL or valid for writes.
+#[no_mangle]
+pub unsafe extern "C" fn ddwmr_controller_measurement(
+    c: *mut DdwmrController,
+    out: *mut DdwmrMeasurement,
+) -> i32 {
+    // SAFETY: the caller's contract for `c`.
+    let inner = match unsafe { inner(c) } {
+        Ok(i) => i,
+        Err(s) => return s,
+    };
+    // SAFETY: `out` is NULL or valid for writes (the caller's contract).
+    let Some(o) = (unsafe { out.as_mut() }) else {
+        return DDWMR_ERR_NULL;
+    };
+    *o = DdwmrMeasurement::from_core(&inner.task.last().measurement);
     DDWMR_OK
 }
 
@@ -307,6 +434,7 @@ pub unsafe extern "C" fn ddwmr_controller_reset(c: *mut DdwmrController) -> i32 
         Ok(i) => {
             i.task.reset();
             i.task.io_mut().cmd = Command::SAFE;
+            i.decoder.reset(&i.rest);
             DDWMR_OK
         }
         Err(s) => s,

@@ -108,3 +108,19 @@ pub unsafe extern "C" fn ddwmr_hash_finish(h: *const DdwmrHash) -> u64 {
     // SAFETY: the caller's contract.
     unsafe { h.as_ref() }.map_or(0, |h| h.state)
 }
+
+/// Mixes what the controller saw (`ddwmr_controller_measurement`: pose, ω, v, i) into `h`:
+/// pushed right after a tick's record, it gives the Rust `Simulation`'s hash of a run with a
+/// measurement chain (whose records carry it).
+///
+/// # Safety
+/// `h` is NULL or an initialised hash; `m` is NULL or valid.
+#[no_mangle]
+pub unsafe extern "C" fn ddwmr_hash_push_measured(h: *mut DdwmrHash, m: *const crate::DdwmrMeasurement) {
+    // SAFETY: the caller's contract.
+    if let (Some(h), Some(m)) = (unsafe { h.as_mut() }, unsafe { m.as_ref() }) {
+        let mut rh = ddwmr_core::RecordHash::resume(h.state);
+        rh.push_measured(&m.to_core());
+        h.state = rh.finish();
+    }
+}

@@ -29,9 +29,11 @@
 //! Configuration structs start with `struct_size` (set by the `*_config_default` functions to
 //! `sizeof` the struct the caller was compiled with). Fields are only ever appended: a library
 //! newer than the caller's header reads the `struct_size` bytes the caller knows and keeps
-//! defaults for the rest, so a caller built against an older header keeps working. Planned
-//! extensions (a measurement chain: sensor, ADC and encoder models; a single-precision
-//! controller) will be appended this way.
+//! defaults for the rest, so a caller built against an older header keeps working. Version 2
+//! of the configurations appended the measurement chain (`DdwmrSensorConfig`): a board feeds
+//! its raw readings (encoder counter registers, ADC codes: `DdwmrRawSample`) to
+//! `ddwmr_controller_step_raw`, which decodes them with the same code as the Rust simulation;
+//! the simulated plant produces such samples (`ddwmr_plant_sense`).
 
 #![no_std]
 // The C boundary is raw pointers by nature; every `unsafe` block states what it relies on.
@@ -41,11 +43,13 @@ mod config;
 mod controller;
 mod hash;
 mod plant;
+mod sensors;
 
 pub use config::*;
 pub use controller::*;
 pub use hash::*;
 pub use plant::*;
+pub use sensors::*;
 
 use core::ffi::{c_char, CStr};
 use ddwmr_core::{ConfigError, Reason};

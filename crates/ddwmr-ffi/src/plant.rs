@@ -3,14 +3,15 @@
 
 use core::mem::{align_of, size_of};
 
-use ddwmr_core::{Plant, PlantModel, Pose};
+use ddwmr_core::sensors::{Hardware, RawSample};
+use ddwmr_core::{Command, Plant, PlantModel, Pose};
 
 use crate::config::{read_sized, DdwmrParams, DdwmrPose};
 use crate::{
     report, DdwmrError, DDWMR_ERR_BAD_ENUM, DDWMR_ERR_NOT_INITIALISED, DDWMR_ERR_NULL, DDWMR_ERR_TOO_MANY,
     DDWMR_OK, MAGIC_PLANT,
 };
-use crate::{DdwmrMeasurement, DDWMR_ERR_NOT_POSITIVE};
+use crate::{DdwmrMeasurement, DdwmrRawSample, DdwmrSensorConfig, DDWMR_ERR_NOT_POSITIVE};
 
 /// `model`: the converter's capacitor feeds the full armature model (the default "truth").
 pub const DDWMR_PLANT_COUPLED: u32 = 0;
@@ -54,6 +55,12 @@ pub struct DdwmrPlantConfig {
     /// discretisations are computed now, so the change costs a table copy in the step (the same
     /// bits as computing it then).
     pub reserve_r_scales: [f64; DDWMR_MAX_RESERVED_SCALES],
+    /// Version 2: the simulated sensor hardware behind `ddwmr_plant_sense` (encoder counters,
+    /// ADC converters with their noise, the sample delay) and the actuation delay
+    /// `ddwmr_plant_step` applies (default: ideal).
+    pub sensors: DdwmrSensorConfig,
+    /// Version 2: seed of the ADC noise (the same seed gives the same samples).
+    pub seed: u64,
 }
 
 const PLANT_CONFIG_V1: usize =
@@ -96,6 +103,10 @@ struct Inner {
     plant: Plant,
     initial: Pose,
     tick: u64,
+    /// The simulated sensors and latencies.
+    hardware: Hardware,
+    /// Their reading at rest (until the first sample comes through the sample delay).
+    rest: RawSample,
 }
 
 const _: () = assert!(size_of::<Inner>() <= DDWMR_PLANT_SIZE);
@@ -116,6 +127,8 @@ fn paper_config() -> DdwmrPlantConfig {
         initial_pose: DdwmrPose { x: 0.0, y: 0.0, phi: 0.0 },
         reserve_count: 0,
         reserve_r_scales: [1.0; DDWMR_MAX_RESERVED_SCALES],
+        sensors: (&ddwmr_core::sensors::SensorConfig::ideal()).into(),
+        seed: 0,
     }
 }
 
@@ -202,7 +215,10 @@ fn build(c: DdwmrPlantConfig) -> Result<Inner, DdwmrError> {
     for r in scales {
         plant.reserve_load_scale(*r);
     }
-    Ok(Inner { magic: MAGIC_PLANT, plant, initial, tick: 0 })
+    let mut hardware =
+        Hardware::new(&c.sensors.to_core()?, c.seed).map_err(|e| DdwmrError::from_config(&e))?;
+    let rest = hardware.reset(&plant.state(), plant.heading_trig(), plant.wheel_angles());
+    Ok(Inner { magic: MAGIC_PLANT, plant, initial, tick: 0, hardware, rest })
 }
 
 /// Advances one tick with switch states `u_r`, `u_l` held over it (clamped to [0, 1], a
@@ -215,7 +231,9 @@ pub unsafe extern "C" fn ddwmr_plant_step(p: *mut DdwmrPlant, u_r: f64, u_l: f64
     // SAFETY: the caller's contract.
     match unsafe { inner(p) } {
         Ok(i) => {
-            i.plant.step([u_r, u_l]);
+            // With an actuation delay, the switch states of that many steps ago.
+            let u = i.hardware.actuate(Command { u: [u_r, u_l], duty: [u_r, u_l] }).u;
+            i.plant.step(u);
             i.tick = i.tick.wrapping_add(1);
             DDWMR_OK
         }
@@ -331,8 +349,53 @@ pub unsafe extern "C" fn ddwmr_plant_reset(p: *mut DdwmrPlant) -> i32 {
         Ok(i) => {
             i.plant.reset(i.initial);
             i.tick = 0;
+            i.rest = i.hardware.reset(&i.plant.state(), i.plant.heading_trig(), i.plant.wheel_angles());
             DDWMR_OK
         }
         Err(s) => s,
     }
+}
+
+/// Samples the plant now through its simulated sensor hardware (`DdwmrPlantConfig::sensors`)
+/// and writes the raw sample the board's software receives on this tick (that of
+/// `sample_delay` ticks ago) to `out`: what `ddwmr_controller_step_raw` takes. Once per tick,
+/// before `ddwmr_plant_step` (the noise generator and the delay line advance with each call).
+///
+/// # Safety
+/// `p` is NULL or an initialised plant; `out` is NULL or valid for writes.
+#[no_mangle]
+pub unsafe extern "C" fn ddwmr_plant_sense(p: *mut DdwmrPlant, out: *mut DdwmrRawSample) -> i32 {
+    // SAFETY: the caller's contract.
+    let i = match unsafe { inner(p) } {
+        Ok(i) => i,
+        Err(s) => return s,
+    };
+    if out.is_null() {
+        return DDWMR_ERR_NULL;
+    }
+    let pl = &i.plant;
+    let raw = i.hardware.sense(&pl.state(), pl.heading_trig(), pl.wheel_angles(), pl.wheel_increments());
+    // SAFETY: `out` is valid for writes (checked non-NULL; the caller's contract).
+    unsafe { out.write(DdwmrRawSample::from_core(&raw)) };
+    DDWMR_OK
+}
+
+/// Writes the sensors' reading of the plant at rest (no noise) to `out`: what
+/// `ddwmr_controller_prime_raw` takes before the first step, and again after a reset.
+///
+/// # Safety
+/// `p` is NULL or an initialised plant; `out` is NULL or valid for writes.
+#[no_mangle]
+pub unsafe extern "C" fn ddwmr_plant_rest_sample(p: *mut DdwmrPlant, out: *mut DdwmrRawSample) -> i32 {
+    // SAFETY: the caller's contract.
+    let i = match unsafe { inner(p) } {
+        Ok(i) => i,
+        Err(s) => return s,
+    };
+    if out.is_null() {
+        return DDWMR_ERR_NULL;
+    }
+    // SAFETY: `out` is valid for writes (checked non-NULL; the caller's contract).
+    unsafe { out.write(DdwmrRawSample::from_core(&i.rest)) };
+    DDWMR_OK
 }

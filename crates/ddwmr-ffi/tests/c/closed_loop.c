@@ -6,6 +6,7 @@
  * Then the API's error and safety paths are checked.
  *
  * Usage: closed_loop SCENARIO CONTROLLER TICKS HASH [SCENARIO CONTROLLER TICKS HASH ...]
+ * (SCENARIO "prototype:SEED": the nominal run with the prototype's sensors, run_raw below)
  * Built and run by scripts/c_api.sh. Exit code 0 only if every check passes.
  */
 #include <inttypes.h>
@@ -118,6 +119,74 @@ static uint64_t run(const char *scenario, uint32_t kind, uint64_t ticks) {
     return ddwmr_hash_finish(&h);
 }
 
+/*
+ * The nominal run with the paper's prototype sensors (noise seed `seed`) as a board runs it:
+ * the simulated plant's sensor hardware gives raw samples (encoder counter registers, ADC
+ * codes, after the sample delay; the plant applies the actuation delay), the controller decodes
+ * them (ddwmr_controller_step_raw: the core's decoder). Each record is followed in the hash by
+ * what the controller saw, as the Rust Simulation's records carry it
+ * (tests/golden/prototype_hashes.json, hardware "sensors").
+ */
+static uint64_t run_raw(uint32_t kind, uint64_t ticks, uint64_t seed) {
+    DdwmrControllerConfig cc;
+    DdwmrPlantConfig pc;
+    DdwmrError err;
+    ddwmr_controller_config_default(&cc, kind);
+    ddwmr_plant_config_default(&pc);
+    CHECK(ddwmr_sensor_config_prototype(&cc.sensors) == DDWMR_OK, "prototype preset");
+    pc.sensors = cc.sensors;
+    pc.seed = seed;
+    int s = ddwmr_controller_init(&ctrl, &cc, &err);
+    CHECK(s == DDWMR_OK, "controller_init (prototype): %s %s", ddwmr_status_name(s), err.param);
+    s = ddwmr_plant_init(&plant, &pc, &err);
+    CHECK(s == DDWMR_OK, "plant_init (prototype): %s %s", ddwmr_status_name(s), err.param);
+    DdwmrRawSample raw;
+    ddwmr_plant_rest_sample(&plant, &raw);
+    CHECK(ddwmr_controller_prime_raw(&ctrl, &raw) == DDWMR_OK, "prime_raw");
+    DdwmrHash h;
+    ddwmr_hash_init(&h);
+    uint64_t ran = 0;
+    int codes_whole = 1;
+    for (uint64_t k = 0; k < ticks; k++) {
+        DdwmrPlantState st;
+        DdwmrMeasurement seen;
+        DdwmrOutput o;
+        ddwmr_plant_state(&plant, &st);
+        ddwmr_plant_sense(&plant, &raw);
+        codes_whole &= raw.v[0] == floor(raw.v[0]) && raw.i[1] == floor(raw.i[1]);
+        ddwmr_controller_step_raw(&ctrl, &raw, &o);
+        ddwmr_controller_measurement(&ctrl, &seen);
+        DdwmrRecord r = {
+            .tick = o.tick,
+            .t = o.t,
+            .pose = {st.x, st.y, st.phi},
+            .pose_ref = {o.x_ref, o.y_ref, o.phi_ref},
+            .e = {o.e[0], o.e[1], o.e[2]},
+            .omega = {st.omega[0], st.omega[1]},
+            .omega_ref = {o.omega_ref[0], o.omega_ref[1]},
+            .v = {st.v[0], st.v[1]},
+            .v_ref = {o.theta[0], o.theta[1]},
+            .i = {st.i[0], st.i[1]},
+            .ia = {st.ia[0], st.ia[1]},
+            .low = {o.low[0], o.low[1]},
+            .u = {o.u[0], o.u[1]},
+            .saturation = o.saturation,
+            .fault = o.fault,
+        };
+        ddwmr_hash_push(&h, &r);
+        ddwmr_hash_push_measured(&h, &seen);
+        ddwmr_plant_step(&plant, o.u[0], o.u[1]);
+        ran += o.outcome == DDWMR_RAN;
+    }
+    CHECK(ran == ticks, "prototype: the controller ran on %" PRIu64 " of %" PRIu64 " ticks", ran, ticks);
+    CHECK(codes_whole, "prototype: the raw ADC readings are whole codes");
+    /* A bad enumeration in the chain is named. */
+    cc.sensors.pose = 9;
+    s = ddwmr_controller_init(&ctrl, &cc, &err);
+    CHECK(s == DDWMR_ERR_BAD_ENUM && strcmp(err.param, "sensors.pose") == 0, "pose 9: %s %s", ddwmr_status_name(s), err.param);
+    return ddwmr_hash_finish(&h);
+}
+
 /* Configuration errors come back as a code plus the parameter's name and value. */
 static void check_errors(void) {
     DdwmrControllerConfig cc;
@@ -213,7 +282,10 @@ int main(int argc, char **argv) {
         uint64_t ticks = strtoull(argv[a + 2], NULL, 10);
         uint64_t want = strtoull(argv[a + 3], NULL, 16);
         uint32_t kind = strcmp(controller, "average") == 0 ? DDWMR_AVERAGE : DDWMR_SWITCHED;
-        uint64_t got = run(scenario, kind, ticks);
+        /* "prototype:SEED": the nominal run with the prototype's sensors, through raw samples. */
+        uint64_t got = strncmp(scenario, "prototype:", 10) == 0
+                           ? run_raw(kind, ticks, strtoull(scenario + 10, NULL, 10))
+                           : run(scenario, kind, ticks);
         printf("c-api %-13s %-9s %7" PRIu64 " %016" PRIx64 " %s\n", scenario, controller, ticks, got,
                got == want ? "ok" : "MISMATCH");
         CHECK(got == want, "%s/%s: %016" PRIx64 " != golden %016" PRIx64, scenario, controller, got, want);
