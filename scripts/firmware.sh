@@ -2,8 +2,9 @@
 # Firmware check: builds the closed loop for Cortex-M4F, M7 and M33 (firmware/), runs each under
 # QEMU with the controller in the SysTick interrupt, and checks and prints
 #   (a) the record-stream hashes of the paper's six runs against tests/golden/record_hashes.json
-#       (M4F, M33: 2 s of each; M7: 3.5 s, past the load/supply step at 3 s) — any mismatch
-#       fails;
+#       (M4F, M33: 2 s of each; M7: 3.5 s, past the load/supply step at 3 s), and of the
+#       nominal run with the prototype hardware (sensors and power stage, 2 s) against
+#       tests/golden/prototype_hashes.json — any mismatch fails;
 #   (b) instructions per tick: controller, plant, closed loop; and new();
 #   (c) flash and RAM (arm-none-eabi-size);
 #   (d) the stack high-water mark (painted stack);
@@ -151,6 +152,9 @@ from pathlib import Path
 out, fw_ticks, m7_ticks = Path(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
 golden = {(r["scenario"], r["controller"], r["ticks"]): r["hash"]
           for r in json.loads(Path("tests/golden/record_hashes.json").read_text())["runs"]}
+# The prototype hardware's runs (sensors through the measurement chain and the power stage).
+golden_proto = {(r["hardware"], r["scenario"], r["controller"], r["ticks"]): r["hash"]
+                for r in json.loads(Path("tests/golden/prototype_hashes.json").read_text())["runs"]}
 cores = {"m4f": ("Cortex-M4F", "mps2-an386", fw_ticks), "m7": ("Cortex-M7", "mps2-an500", m7_ticks),
          "m33": ("Cortex-M33", "mps2-an505", fw_ticks)}
 errors = []
@@ -193,6 +197,18 @@ for core, (label, machine, ticks) in cores.items():
                   f"{'ok' if golden.get(key) == h else 'MISMATCH'}")
     if seen != 6:
         errors.append(f"{core}: {seen} of 6 runs matched the golden hashes")
+    proto = 0
+    for l in lines:
+        if l.startswith("hash-prototype "):
+            _, hw, sc, ctrl, rate, n, h = l.split()
+            want = golden_proto.get((hw, sc, ctrl, int(n)))
+            ok = want == h and float(rate) == 50_000
+            proto += ok
+            if not ok:
+                errors.append(f"{core}: prototype {hw} {sc}/{ctrl} over {n} ticks: {h} != golden {want}")
+            print(f"firmware: {core:<3} prototype-{hw:<3} {sc:<7} {ctrl:<9} {n:>7} {h} {'ok' if ok else 'MISMATCH'}")
+    if proto != 2:
+        errors.append(f"{core}: {proto} of 2 prototype runs matched tests/golden/prototype_hashes.json")
     runs = {(l.split()[1], l.split()[2]): fields(l) for l in lines if l.startswith("run ")}
     lev = {l.split()[1]: fields(l) for l in lines if l.startswith("levels ")}
     head = fields(next(l for l in lines if l.startswith("ddwmr-firmware ")))

@@ -9,7 +9,9 @@
 //! - `hash SCENARIO CONTROLLER RATE_HZ TICKS HEX`: the [`RecordHash`] of every field of every
 //!   tick of the run, built by the core's [`ControlTask::record`] (the host and the Python wheel
 //!   hash `Simulation::step`'s records with the same function; they must agree);
-//! - `run …`, `levels …`, `stack …`, `sizes …`: instruction counts and memory.
+//! - `hash-prototype all nominal CONTROLLER RATE_HZ TICKS HEX`: the same for the prototype
+//!   hardware (its sensors through the core's measurement chain, its power stage);
+//! - `run …`, `run-prototype …`, `levels …`, `stack …`, `sizes …`: instruction counts and memory.
 //!
 //! Instructions are counted with SysTick: under `qemu -icount shift=0` the emulated core runs
 //! one instruction per virtual nanosecond, so the SysTick counter (fed by the board's 25 MHz or
@@ -37,8 +39,8 @@ use cortex_m::peripheral::{SCB, SYST};
 use cortex_m_rt::{entry, exception, ExceptionFrame};
 use ddwmr_core::trajectory::ReferenceRobot;
 use ddwmr_core::{
-    ConfigError, ControlTask, Controller, ControllerKind, Measurement, Plant, PlantIo, RecordHash, Scenario,
-    SimConfig, Watchdog,
+    ConfigError, ControlTask, Controller, ControllerKind, Measurement, Plant, PlantIo, PowerStage,
+    RecordHash, Scenario, SensorConfig, SimConfig, Watchdog,
 };
 
 use meter::{Calibration, Meter, Stats};
@@ -152,8 +154,26 @@ fn main() -> ! {
     for name in ddwmr_core::scenario::BUILTIN {
         let scenario = Scenario::builtin(name).unwrap_or_else(|| fail(format_args!("no scenario {name}")));
         for kind in [ControllerKind::Switched, ControllerKind::Average] {
-            closed_loop(&mut cp.SYST, &cal, period, &mut mem, (name, &scenario, kind), ticks, &mut isr_stack);
+            closed_loop(
+                &mut cp.SYST,
+                &cal,
+                period,
+                &mut mem,
+                (name, &scenario, kind),
+                ticks,
+                &mut isr_stack,
+                false,
+            );
         }
+    }
+    // The prototype hardware (its sensors through the core's measurement chain, its power
+    // stage): tests/golden/prototype_hashes.json, hardware "all". The chain and the diode stage
+    // cost more than a tick of the ideal loop in software double precision: a longer timer.
+    let nominal = Scenario::nominal();
+    for kind in [ControllerKind::Switched, ControllerKind::Average] {
+        let p = period.saturating_mul(PROTOTYPE_PERIOD_FACTOR);
+        let run = ("nominal", &nominal, kind);
+        closed_loop(&mut cp.SYST, &cal, p, &mut mem, run, PROTOTYPE_TICKS, &mut isr_stack, true);
     }
     let free_running = Meter::free_running(&mut cp.SYST, &cal);
     for kind in [ControllerKind::Switched, ControllerKind::Average] {
@@ -177,6 +197,23 @@ fn main() -> ! {
     ));
     println(format_args!("done"));
     report::exit_success()
+}
+
+/// The golden prototype runs' length (2 s) and noise seed (tests/golden/prototype_hashes.json).
+const PROTOTYPE_TICKS: u64 = 100_000;
+const PROTOTYPE_SEED: u64 = 1;
+/// Timer period of the prototype runs, in multiples of the ideal runs'.
+const PROTOTYPE_PERIOD_FACTOR: u32 = 4;
+
+/// The paper's configuration with the prototype's sensors (seed [`PROTOTYPE_SEED`]) and power
+/// stage.
+fn prototype_config(kind: ControllerKind) -> SimConfig {
+    SimConfig {
+        sensors: SensorConfig::prototype(),
+        power_stage: PowerStage::prototype(),
+        seed: PROTOTYPE_SEED,
+        ..SimConfig::paper(kind, RATE_HZ)
+    }
 }
 
 fn controller_name(kind: ControllerKind) -> &'static str {
@@ -204,6 +241,7 @@ fn config_error(e: ConfigError) -> ! {
 /// runs it and prints its hash and figures. Not inlined, so that its frame (the run is built on
 /// the stack before it moves to static memory) is not added to `main`'s.
 #[inline(never)]
+#[allow(clippy::too_many_arguments)]
 fn closed_loop(
     syst: &mut SYST,
     cal: &Calibration,
@@ -212,8 +250,9 @@ fn closed_loop(
     (name, scenario, kind): (&str, &Scenario, ControllerKind),
     ticks: u64,
     isr_stack: &mut usize,
+    prototype: bool,
 ) {
-    let cfg = SimConfig::paper(kind, RATE_HZ);
+    let cfg = if prototype { prototype_config(kind) } else { SimConfig::paper(kind, RATE_HZ) };
     let free_running = Meter::free_running(syst, cal);
     let a = free_running.now();
     let io = PlantIo::new(&cfg, scenario).unwrap_or_else(|e| config_error(e));
@@ -224,7 +263,19 @@ fn closed_loop(
     let (new_io, new_task) = (free_running.insns(a, b), free_running.insns(b, c));
     let run = run_in_interrupt(syst, cal, period, mem, task, ticks, isr_stack);
     let ctrl = controller_name(kind);
-    println(format_args!("hash {name} {ctrl} {RATE_HZ} {ticks} {:016x}", run.hash.finish()));
+    let tag = if prototype { "hash-prototype all " } else { "hash " };
+    println(format_args!("{tag}{name} {ctrl} {RATE_HZ} {ticks} {:016x}", run.hash.finish()));
+    if prototype {
+        if run.overruns > 0 {
+            fail(format_args!("{} timer overruns in the prototype run", run.overruns));
+        }
+        println(format_args!(
+            "run-prototype {name} {ctrl} loop_mean={:.1} loop_max={}",
+            run.step.mean(cal.overhead),
+            run.step.max
+        ));
+        return;
+    }
     println(format_args!(
         "run {name} {ctrl} new_plant_io={new_io} new_control_task={new_task} loop_mean={:.1} \
          loop_max={} record_hash_mean={:.1} overruns={} safe={}",
