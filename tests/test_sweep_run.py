@@ -275,3 +275,35 @@ values = [1.2, 2.0]
     assert bad["pos_err_max"] is None
     report = (out / "report.md").read_text()
     assert "## Failed cases" in report and "negative viscous friction" in report
+
+
+def test_a_sensors_axis_takes_each_case_s_seed(tmp_path: Path) -> None:
+    # The prototype's measurement chain with its ADC noise swept: the case's seed drives the
+    # noise, so the same study seed gives the same results and another seed other ones.
+    def study(seed: int) -> Path:
+        path = tmp_path / f"sensors-{seed}.toml"
+        path.write_text(f"""
+controllers = ["average"]
+seed = {seed}
+metrics_from = 0.1
+[base]
+builtin = "nominal"
+scenario = {{ seconds = 0.3, rate_hz = 10000, sensors = {{ preset = "prototype" }} }}
+[[axes]]
+path = "sensors.adc_v.noise"
+values = [0.0354, 0.2]
+""")
+        return path
+
+    def metrics(seed: int, name: str) -> dict[float, tuple[float, ...]]:
+        out = tmp_path / name
+        sweep.run_study(sweep.load(study(seed)), out, serial=True, progress=False)
+        rows = sweep.read_runs(out).to_pylist()
+        assert len(rows) == 2 and all(r["status"] == "ok" for r in rows), rows
+        keys = ("pos_err_max", "v_err_rms_r", "omega_err_rms_r")
+        return {r["sensors.adc_v.noise"]: tuple(r[k] for k in keys) for r in rows}
+
+    a, again, other = metrics(11, "a"), metrics(11, "again"), metrics(12, "other")
+    assert a == again
+    assert all(a[n] != other[n] for n in a), (a, other)
+    assert a[0.0354] != a[0.2]

@@ -70,7 +70,10 @@ def run_one(run: Run) -> Row:
     try:
         spec = sf.parse({**run.doc, "controller": run.controller}, run.source)
         built = sf.build(spec)
-        built = dataclasses.replace(built, options={**built.options, "metrics_from": run.metrics_from})
+        # The case's seed drives the measurement noise ([sensors]), unless the document sets its
+        # own `seed` (then every case has that noise). Noise-free runs do not read it.
+        options = {"seed": run.seed, **built.options, "metrics_from": run.metrics_from}
+        built = dataclasses.replace(built, options=options)
         outcome = ex.run_outcome(ex.simulation(built, run.controller), round(built.seconds * built.rate_hz), started)
     except Exception as exc:  # noqa: BLE001  # a case's failure is data; the study goes on
         row.update(status="error", **_error_fields(exc))
