@@ -66,7 +66,7 @@ def test_plant_run_reads_a_broadcast_input_in_place() -> None:
 
 
 def test_simulation_run_checks_the_whole_trace_up_front() -> None:
-    # 5400 s at 50 kHz: 270 million ticks x 28 signals, 60 GB; every column alone (2.2 GB)
+    # 5400 s at 50 kHz: 270 million ticks x 37 signals, 80 GB; every column alone (2.2 GB)
     # would be granted. One reservation of the total is refused before anything is stepped.
     expect(
         """
@@ -77,7 +77,7 @@ def test_simulation_run_checks_the_whole_trace_up_front() -> None:
         except MemoryError as e:
             print("MemoryError", str(e).split(" does not fit")[0], sim.tick)
         """,
-        "MemoryError a trace of 270000000 samples x 28 signals (60.480 GB) 0",
+        "MemoryError a trace of 270000000 samples x 37 signals (79.920 GB) 0",
     )
 
 
