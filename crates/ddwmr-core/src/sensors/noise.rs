@@ -136,6 +136,8 @@ fn sin_cos(w: [u32; 2]) -> (PerWheel, PerWheel) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::format;
+    use std::vec::Vec;
 
     /// The same transform with libm's logarithm, sine and cosine.
     fn reference(r: u64, w: u32) -> (f64, f64) {
