@@ -7,15 +7,12 @@ import json
 import math
 from pathlib import Path
 
+import ddwmr
 import pytest
-
-compiled = pytest.importorskip("ddwmr._ddwmr")
-
-import ddwmr  # noqa: E402
-from ddwmr import ablation as ab  # noqa: E402
-from ddwmr import cli  # noqa: E402
-from ddwmr import experiment as ex  # noqa: E402
-from ddwmr import scenario_file as sf  # noqa: E402
+from ddwmr import ablation as ab
+from ddwmr import cli
+from ddwmr import experiment as ex
+from ddwmr import scenario_file as sf
 
 RATE = 10_000
 

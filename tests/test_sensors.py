@@ -5,15 +5,12 @@ from __future__ import annotations
 
 import math
 
+import ddwmr
 import numpy as np
 import pytest
+from ddwmr import laws
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-compiled = pytest.importorskip("ddwmr._ddwmr")
-
-import ddwmr  # noqa: E402
-from ddwmr import laws  # noqa: E402
 
 RATE = 10_000
 finite = st.floats(-1e4, 1e4, allow_nan=False, allow_infinity=False)
