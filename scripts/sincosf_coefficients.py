@@ -16,7 +16,7 @@ float32, the operations and order of the Rust code) against double precision.
     python scripts/sincosf_coefficients.py        # prints the constants and the kernel errors
 
 The full functions (reduction included) are checked in Rust: `cargo test -p ddwmr-core --lib
-math::single` (sampled) and the exhaustive sweep documented in docs/model.md §9.
+math::single` (sampled) and the exhaustive sweep documented in docs/model.md §10.
 """
 
 from __future__ import annotations

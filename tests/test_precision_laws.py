@@ -1,4 +1,4 @@
-"""The single-precision laws against the double-precision ones (hypothesis), docs/model.md §9.
+"""The single-precision laws against the double-precision ones (hypothesis), docs/model.md §10.
 
 Each law is evaluated as the f32 controller evaluates it (``precision="f32"``: inputs and
 coefficients rounded to float32, the same generic code, the result widened back) and as the f64

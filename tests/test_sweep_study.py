@@ -34,7 +34,7 @@ def test_study_error_is_a_scenario_file_error_with_file_and_key() -> None:
 
 
 @pytest.mark.parametrize(("axes", "key", "text"), [
-    ([{"path": "sensors.noise", "values": [1.0]}], "axes[0].path", 'not a scenario key: sensors: unknown key'),
+    ([{"path": "actuators.noise", "values": [1.0]}], "axes[0].path", 'not a scenario key: actuators: unknown key'),
     ([{"path": "gains.switched.kp", "values": [1.0]}], "axes[0].path", "did you mean 'Kp'?"),
     ([{"path": "params..R", "values": [1.0]}], "axes[0].path", "expected a scenario key"),
     ([{"path": "events[5].scale", "values": [1.0]}], "axes[0].path", "events has 0 items"),

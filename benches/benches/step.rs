@@ -4,7 +4,7 @@
 //! many times slower on x86 and would measure that instead of the step. (The core now keeps its
 //! states out of the subnormal range; `closed_loop_step_at_rest` measures the step at rest.)
 //! `closed_loop_step_f32` is the same with the single-precision controller (the plant stays
-//! `f64`; docs/model.md §9): on x86 both scalars are hardware, so it shows what the seam's
+//! `f64`; docs/model.md §10): on x86 both scalars are hardware, so it shows what the seam's
 //! conversions and the compensated sums cost, not the Cortex-M4F's gain (docs/firmware.md).
 
 use std::hint::black_box;

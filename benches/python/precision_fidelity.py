@@ -1,4 +1,4 @@
-"""Closed-loop fidelity of the single-precision controller (docs/model.md §9).
+"""Closed-loop fidelity of the single-precision controller (docs/model.md §10).
 
 For each of the paper's six runs (built-in scenario x controller, 50 kHz, 16.8 s): one run of the
 f32 controller (k = 0), and f64 ensembles of 5 (what `ddwmr reproduce` runs) and of 20 members

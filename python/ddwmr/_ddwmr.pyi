@@ -17,10 +17,12 @@ __all__ = [
     "CONTROLLERS",
     "CONVERTERS",
     "MAX_STEPS",
+    "MOUNTS",
     "OMEGA_REF_DOT",
     "PLANTS",
     "PLANT_SIGNALS",
     "PRECISIONS",
+    "POSE_SOURCES",
     "QUANTITIES",
     "REASONS",
     "RECTIFIERS",
@@ -29,6 +31,7 @@ __all__ = [
     "RT_PACERS",
     "RT_POLICIES",
     "SIGNALS",
+    "SPEED_SOURCES",
     "TRACE_SIGNALS",
     "ConfigError",
     "Plant",
@@ -39,6 +42,7 @@ __all__ = [
     "__version__",
     "_panic_for_test",
     "builtin_events",
+    "check_adc",
     "check_average_gains",
     "check_buck",
     "check_event",
@@ -48,16 +52,20 @@ __all__ = [
     "check_params",
     "check_power_stage",
     "check_scenario",
+    "check_sensors",
     "check_switched_gains",
     "check_trajectory",
     "compute_metrics",
     "decimate",
     "defaults",
+    "law_adc_read",
     "law_average_duty",
     "law_average_gains",
     "law_bezier_psi",
+    "law_encoder_counts",
     "law_flatness_gains",
     "law_flatness_voltage",
+    "law_gaussian",
     "law_kinematic_errors",
     "law_sigma_delta",
     "law_switched_current_ref",
@@ -86,6 +94,9 @@ QUANTITIES: tuple[str, ...]
 CONVERTERS: tuple[str, ...]
 RECTIFIERS: tuple[str, ...]
 PRECISIONS: tuple[str, ...]
+POSE_SOURCES: tuple[str, ...]
+SPEED_SOURCES: tuple[str, ...]
+MOUNTS: tuple[str, ...]
 REASONS: tuple[str, ...]
 
 class ConfigError(ValueError):
@@ -159,6 +170,24 @@ class Record:
     def u_r(self) -> float: ...
     @property
     def u_l(self) -> float: ...
+    @property
+    def x_meas(self) -> float: ...
+    @property
+    def y_meas(self) -> float: ...
+    @property
+    def phi_meas(self) -> float: ...
+    @property
+    def omega_r_meas(self) -> float: ...
+    @property
+    def omega_l_meas(self) -> float: ...
+    @property
+    def v_r_meas(self) -> float: ...
+    @property
+    def v_l_meas(self) -> float: ...
+    @property
+    def i_r_meas(self) -> float: ...
+    @property
+    def i_l_meas(self) -> float: ...
     def as_dict(self) -> dict[str, float]: ...
 
 @disjoint_base
@@ -178,6 +207,8 @@ class Simulation:
         rates_hz: Sequence[float] | None = None,
         metrics_from: float | None = None,
         power_stage: Any | None = None,
+        sensors: Any | None = None,
+        seed: int = 0,
         precision: str = "f64",
     ) -> Self: ...
     def step(self) -> Record: ...
@@ -272,6 +303,8 @@ def check_event(obj: Any) -> None: ...
 def check_events(events: Any, rate_hz: float | None = None) -> None: ...
 def check_name(name: Any) -> None: ...
 def check_power_stage(obj: Any) -> None: ...
+def check_sensors(obj: Any) -> None: ...
+def check_adc(obj: Any) -> None: ...
 def defaults() -> dict[str, Any]: ...
 def builtin_events(name: str) -> list[tuple[float, str, float, str]]: ...
 def decimate(trace: Mapping[str, _F64], every: int) -> dict[str, _F64]: ...
@@ -306,6 +339,11 @@ def law_flatness_gains(zeta1: _F64, wn1: _F64) -> tuple[_F64, _F64]: ...
 def law_sigma_delta(u_av: _F64, state: float = 0.0) -> tuple[_F64, float]: ...
 def law_bezier_psi(t: _F64, t0: float, t1: float) -> _F64: ...
 def law_trajectory_eval(trajectory: Any, t: _F64) -> tuple[_F64, _F64, _F64, _F64]: ...
+def law_encoder_counts(theta: _F64, counts_per_rev: int, mount: str, gear_ratio: float) -> tuple[_F64, float]: ...
+def law_adc_read(
+    x: _F64, n: _F64, bits: int, full_scale: float, gain: float, offset: float, noise: float
+) -> _F64: ...
+def law_gaussian(seed: int, count: int) -> _F64: ...
 def realtime_run(
     simulation: Simulation, rate_hz: float, seconds: float, policy: str = "skip", catch_up_max: int = 16,
     watchdog_s: float = 0.005, latency_bin_ns: int = 1000, compute_bin_ns: int = 100, privileges: bool = True,

@@ -634,7 +634,7 @@ def _what_was_run(meta: Mapping[str, Any], runs: Sequence[Mapping[str, Any]]) ->
         lines.append(
             "- Single precision: the f32 columns are one run (k = 0) of each controller computing in "
             "`f32` (controller and reference robot; the plant and the metrics stay `f64`, docs/model.md "
-            "§9). Each value is marked inside or outside the f64 "
+            "§10). Each value is marked inside or outside the f64 "
             + ("ensemble's min–max range" if _ranged(runs) else "value")
             + f" widened by {F32_WIDEN:.0%} of each end's magnitude. The f32 runs are not ranked."
         )

@@ -36,6 +36,7 @@ pub mod real;
 pub mod reference;
 pub mod runtime;
 pub mod scenario;
+pub mod sensors;
 pub mod sim;
 pub mod trace;
 pub mod trajectory;
@@ -62,6 +63,7 @@ pub use runtime::task::{ControlTask, SafeCause};
 pub use runtime::timing::{Histogram, TickTimes};
 pub use runtime::watchdog::Watchdog;
 pub use scenario::{Converter, Event, Quantity, Scenario};
+pub use sensors::{AdcChannel, Encoder, MeasurementChain, Mount, PoseSource, SensorConfig, SpeedSource};
 pub use sim::{AnySimulation, Record, SimConfig, Simulation};
 pub use trajectory::{Segment, Trajectory};
 

@@ -1,7 +1,8 @@
-//! The simulated plant behind the I/O seam ([`Sensors`]/[`Actuators`]): ideal sensors that read
-//! the plant's state, and actuators that hold a command over one tick and advance the plant.
-//! It sits next to [`sim`](crate::sim), on the plant's side of the seam, so that the control
-//! code below the seam never sees the plant's internals.
+//! The simulated plant behind the I/O seam ([`Sensors`]/[`Actuators`]): sensors that read the
+//! plant's state through the measurement chain of [`SimConfig::sensors`] (ideal by default:
+//! the state itself), and actuators that hold a command over one tick (after the chain's
+//! actuation delay) and advance the plant. It sits next to [`sim`](crate::sim), on the plant's
+//! side of the seam, so that the control code below the seam never sees the plant's internals.
 
 use crate::control::Measurement;
 use crate::error::{finite, Result};
@@ -9,6 +10,7 @@ use crate::io::{Actuators, Command, Sensors};
 use crate::plant::{Plant, PlantState};
 use crate::pose::Trig;
 use crate::scenario::{Scenario, Schedule};
+use crate::sensors::{MeasurementChain, Sample};
 use crate::sim::SimConfig;
 
 impl PlantState {
@@ -43,20 +45,27 @@ pub enum Drive {
 /// scenario's R/E changes due at t_k first (the controller never sees them).
 ///
 /// Its time base is the number of writes: one write = one tick of dt, whatever the wall clock
-/// does (a tick dropped by the overrun policy pauses the simulated world).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// does (a tick dropped by the overrun policy pauses the simulated world). The measurement chain
+/// samples the plant once per tick, at the first `read` (or at the `write` if nothing read);
+/// reading again within the tick returns the same sample.
+#[derive(Debug, Clone, PartialEq)]
 pub struct PlantIo {
     plant: Plant,
     schedule: Schedule,
     tick: u64,
     drive: Drive,
-    /// The state `read` last sampled (at t_k of the tick in progress or just done).
+    chain: MeasurementChain,
+    /// The true state sampled at t_k of the tick in progress (or just done).
     sampled: PlantState,
+    /// What the chain delivered to the controller for that tick.
+    measured: Sample,
+    /// Whether this tick has been sampled.
+    fresh: bool,
 }
 
 impl PlantIo {
     /// The plant of `cfg` (true parameters, physics, power stage, initial pose) at
-    /// `cfg.controller.rate_hz`,
+    /// `cfg.controller.rate_hz`, seen through the sensors of `cfg.sensors` (with `cfg.seed`),
     /// perturbed by `scenario`'s events. The pose and the parameters are validated as by
     /// [`Simulation::new`](crate::Simulation::new); the trajectory is the controller's business
     /// ([`ControlTask::new`](crate::runtime::task::ControlTask::new) checks it).
@@ -72,8 +81,13 @@ impl PlantIo {
             plant.reserve_load_scale(r);
         }
         plant.validate_reserved()?;
+        let c = &cfg.controller;
+        let mut chain =
+            MeasurementChain::new(&cfg.sensors, &c.rates, plant.dt(), &c.nominal.robot, p, cfg.seed)?;
+        chain.reset(&plant.state(), plant.heading_trig(), plant.wheel_angles());
         let sampled = plant.state();
-        Ok(Self { plant, schedule, tick: 0, drive: Drive::Switches, sampled })
+        let measured = Sample { m: sampled.measurement(), trig: plant.heading_trig() };
+        Ok(Self { plant, schedule, tick: 0, drive: Drive::Switches, chain, sampled, measured, fresh: false })
     }
 
     /// The same adapter driven by `drive` instead of the switch states.
@@ -92,9 +106,9 @@ impl PlantIo {
         &self.plant
     }
 
-    /// The plant state the last [`read`](Sensors::read) sampled: at t_k of the last tick once
-    /// it has been written (the plant itself is then at t_{k+1}). Carries what the
-    /// measurement leaves out (the armature currents), for
+    /// The true plant state the last tick sampled: at t_k of the last tick once it has been
+    /// written (the plant itself is then at t_{k+1}). Carries what the measurement leaves out
+    /// (the armature currents) and the truth next to [`measured`](Self::measured), for
     /// [`ControlTask::record`](crate::runtime::task::ControlTask::record).
     pub fn sampled(&self) -> &PlantState {
         &self.sampled
@@ -109,26 +123,59 @@ impl PlantIo {
     pub fn time(&self) -> f64 {
         self.tick as f64 * self.plant.dt()
     }
+
+    /// The measurement chain (its [`is_ideal`](MeasurementChain::is_ideal): the controller
+    /// reads the plant's state).
+    pub fn sensors(&self) -> &MeasurementChain {
+        &self.chain
+    }
+
+    /// What the controller was given for the tick of [`sampled`](Self::sampled): the
+    /// measurement after the chain and its heading's sin and cos (the state's own with ideal
+    /// sensors).
+    pub fn measured(&self) -> &Sample {
+        &self.measured
+    }
+
+    /// This tick's sample through the chain, taken once per tick.
+    #[inline]
+    fn sample(&mut self) -> Sample {
+        if !self.fresh {
+            self.sampled = self.plant.state();
+            let trig = self.plant.heading_trig();
+            self.measured = if self.chain.is_ideal() {
+                Sample { m: self.sampled.measurement(), trig }
+            } else {
+                let p = &self.plant;
+                self.chain.sample(&self.sampled, trig, p.wheel_angles(), p.wheel_increments())
+            };
+            self.fresh = true;
+        }
+        self.measured
+    }
 }
 
 impl Sensors for PlantIo {
     #[inline]
     fn read(&mut self) -> Option<Measurement> {
-        self.sampled = self.plant.state();
-        Some(self.sampled.measurement())
+        Some(self.sample().m)
     }
     #[inline]
     fn heading_trig(&self) -> Option<Trig> {
-        Some(self.plant.heading_trig())
+        Some(if self.fresh { self.measured.trig } else { self.plant.heading_trig() })
     }
 }
 
 impl Actuators for PlantIo {
     #[inline]
     fn write(&mut self, cmd: &Command) {
+        // A tick nobody read is still sampled: the chain's counters and filters see every tick.
+        self.sample();
+        self.fresh = false;
         if let Some((r, e)) = self.schedule.due(self.tick) {
             self.plant.set_scales(r, e);
         }
+        let cmd = if self.chain.is_ideal() { *cmd } else { self.chain.actuate(*cmd) };
         let u = match self.drive {
             Drive::Switches => cmd.u,
             Drive::Duty => cmd.duty,

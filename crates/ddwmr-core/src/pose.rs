@@ -263,8 +263,8 @@ impl PosePair {
     }
 
     /// Advances lane j along an arc of length `ds.0[j]` (m) turning by `dphi.0[j]` (rad).
-    /// Always inlined: the plant's step is its only per-tick caller, and as a call it costs
-    /// that step 8 instructions (callgrind, `benches/icount.sh`).
+    // Always: inside the plant step, itself forced inline into both copies of the closed loop's
+    // step, the inliner otherwise leaves this a call (+8 to +11 instructions a tick).
     #[inline(always)]
     pub fn advance_arcs(&mut self, ds: PerWheel, dphi: PerWheel) {
         let half = dphi * PerWheel::splat(0.5);

@@ -2,7 +2,7 @@
 //! single precision only (Cortex-M4F, M33: every `f64` operation is a software routine there).
 //! The plant, the metrics and the reference they are measured against are always `f64`; a
 //! controller of another precision meets them at the I/O seam, where its measurements are
-//! rounded to its scalar and its commands widened back (docs/model.md §9).
+//! rounded to its scalar and its commands widened back (docs/model.md §10).
 //!
 //! The control laws are written once, over [`Lane`]s whose scalar is a `Real`: `f64` and `f32`
 //! for one wheel, [`PerWheel<f64>`](crate::wheels::PerWheel) and `PerWheel<f32>` for both.

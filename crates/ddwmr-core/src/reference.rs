@@ -6,7 +6,7 @@
 //! otherwise the reference alone would cost ~6,000 instructions of software double per tick on
 //! a Cortex-M4F. In `f64` the task keeps the [`ReferenceRobot`] it always had
 //! ([`DoubleReference`], bit for bit). In `f32` it runs a [`TickReference`], which keeps a whole
-//! run accurate in single precision (docs/model.md §9):
+//! run accurate in single precision (docs/model.md §10):
 //!
 //! - **time** is never an `f32`: the trajectory is compiled for the base step into segments
 //!   located by tick index ([`TickTrajectory`]), and within a segment s = (k − k₀ − f₀)·dt/(t₁ − t₀)

@@ -1,22 +1,26 @@
 //! The closed loop: reference robot → hierarchy → plant, one base tick per [`Simulation::step`].
 //!
-//! Within tick k (docs/model.md §1): apply the scenario change due at t_k, sample the plant at t_k,
-//! run the control levels, hold u_k (and R_k, E_k) over [t_k, t_{k+1}), advance the plant and
-//! the reference robot. The [`Record`] of tick k holds the signals at t_k and the u_k chosen then.
+//! Within tick k (docs/model.md §1): apply the scenario change due at t_k, sample the plant at t_k
+//! (through the measurement chain of [`SimConfig::sensors`], docs/model.md §9), run the control
+//! levels, hold u_k (and R_k, E_k) over [t_k, t_{k+1}) (or, with an actuation delay, the u chosen
+//! that many ticks earlier), advance the plant and the reference robot. The [`Record`] of tick k
+//! holds the true signals at t_k, what the controller saw, and the u_k chosen then.
 //!
 //! `Simulation` runs the `f64` controller; `Simulation<f32>` the single-precision one with its
-//! own single-precision reference robot, as a board would run them (docs/model.md §9). The
+//! own single-precision reference robot, as a board would run them (docs/model.md §10). The
 //! plant, the reference pose in the records and everything computed from them (metrics,
-//! hashes) stay `f64`; the controller's inputs are rounded to its precision and its outputs
-//! widened back at the seam.
+//! hashes) stay `f64`; the controller's inputs (what the measurement chain delivers) are
+//! rounded to its precision and its outputs widened back at the seam.
 
 use crate::control::{Controller, ControllerConfig, ControllerKind, Measurement};
 use crate::error::{ConfigError, Result};
+use crate::io::Command;
 use crate::plant::{Plant, PlantModel, PowerStage};
 use crate::pose::Pose;
 use crate::real::Scalar;
 use crate::reference::Precision;
 use crate::scenario::{Quantity, Scenario, Schedule};
+use crate::sensors::{MeasurementChain, SensorConfig};
 use crate::trajectory::ReferenceRobot;
 
 /// Everything a closed-loop run is built from.
@@ -31,6 +35,11 @@ pub struct SimConfig {
     /// The true plant's power stage (default ideal: today's converter). The controllers never
     /// see it: they keep designing from `controller.nominal`.
     pub power_stage: PowerStage,
+    /// The measurement chain between the plant and the controller (default ideal: the
+    /// controller reads the plant state, no delays).
+    pub sensors: SensorConfig,
+    /// Seed of the measurement noise: the same seed gives the same run.
+    pub seed: u64,
     /// Robot pose at t = 0 (the reference robot always starts at the origin).
     pub initial_pose: Pose,
 }
@@ -43,6 +52,8 @@ impl Default for SimConfig {
             truth: controller.nominal,
             plant: PlantModel::Coupled,
             power_stage: PowerStage::ideal(),
+            sensors: SensorConfig::ideal(),
+            seed: 0,
             initial_pose: Pose::default(),
         }
     }
@@ -91,12 +102,16 @@ pub struct Record {
     pub saturation: u8,
     /// Safe state latched.
     pub fault: bool,
+    /// What the controller saw on this tick when the measurement chain is on: the pose, wheel
+    /// speeds, voltages and currents after it. `None` with ideal sensors, where the controller
+    /// saw the true signals above ([`seen`](Self::seen) gives what it saw either way).
+    pub measured: Option<Measurement>,
 }
 
 impl Record {
     /// Names of the float signals of [`values`](Self::values), in its order (index 0 = right:
     /// `_r`, 1 = left: `_l`).
-    pub const SIGNALS: [&'static str; 24] = [
+    pub const SIGNALS: [&'static str; 33] = [
         "t",
         "x",
         "y",
@@ -121,11 +136,28 @@ impl Record {
         "ia_l",
         "u_r",
         "u_l",
+        "x_meas",
+        "y_meas",
+        "phi_meas",
+        "omega_r_meas",
+        "omega_l_meas",
+        "v_r_meas",
+        "v_l_meas",
+        "i_r_meas",
+        "i_l_meas",
     ];
 
-    /// The float signals named by [`SIGNALS`](Self::SIGNALS) (not `low`, `saturation`, `fault`).
-    pub fn values(&self) -> [f64; 24] {
-        let (p, q) = (self.pose, self.pose_ref);
+    /// What the controller saw on this tick: [`measured`](Self::measured), or with ideal sensors
+    /// the true pose, wheel speeds, voltages and currents.
+    #[inline]
+    pub fn seen(&self) -> Measurement {
+        self.measured.unwrap_or(Measurement { pose: self.pose, omega: self.omega, v: self.v, i: self.i })
+    }
+
+    /// The float signals named by [`SIGNALS`](Self::SIGNALS) (not `low`, `saturation`, `fault`;
+    /// the `*_meas` ones are [`seen`](Self::seen)).
+    pub fn values(&self) -> [f64; 33] {
+        let (p, q, m) = (self.pose, self.pose_ref, &self.seen());
         [
             self.t,
             p.x,
@@ -151,6 +183,15 @@ impl Record {
             self.ia[1],
             self.u[0],
             self.u[1],
+            m.pose.x,
+            m.pose.y,
+            m.pose.phi,
+            m.omega[0],
+            m.omega[1],
+            m.v[0],
+            m.v[1],
+            m.i[0],
+            m.i[1],
         ]
     }
 }
@@ -159,7 +200,7 @@ impl Record {
 /// nothing, cannot panic and does constant work (a load change switches to a discretisation
 /// precomputed at construction; beyond [`PRECOMPUTED_SCALES`](crate::plant::PRECOMPUTED_SCALES)
 /// distinct load factors per wheel it adds one fixed-cost rediscretisation on its tick).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Simulation<R: Precision = f64> {
     cfg: SimConfig,
     scenario: Scenario,
@@ -167,6 +208,8 @@ pub struct Simulation<R: Precision = f64> {
     /// The plant; its companion pose is the reference robot's (moved with the robot's).
     plant: Plant,
     ctrl: Controller<R>,
+    /// Between the plant and the controller (skipped when ideal).
+    chain: MeasurementChain,
     /// The reference velocities and cursor (its own pose is not used here).
     reference: ReferenceRobot,
     /// The controller's own reference in its precision (nothing for `f64`, whose controller
@@ -224,12 +267,16 @@ impl<R: Precision> Simulation<R> {
         plant.validate_reserved()?;
         let reference = ReferenceRobot::new(&scenario.trajectory);
         let board = R::sim_reference(&scenario.trajectory, dt);
+        let c = &cfg.controller;
+        let mut chain = MeasurementChain::new(&cfg.sensors, &c.rates, dt, &c.nominal.robot, p, cfg.seed)?;
+        chain.reset(&plant.state(), plant.heading_trig(), plant.wheel_angles());
         Ok(Self {
             cfg,
             scenario: *scenario,
             schedule,
             plant,
             ctrl,
+            chain,
             reference,
             board,
             tick: 0,
@@ -240,7 +287,21 @@ impl<R: Precision> Simulation<R> {
     }
 
     /// Advances one base tick and returns its record.
+    #[inline]
     pub fn step(&mut self) -> Record {
+        // One branch per tick on the chain; each path is a function of its own, the step without
+        // the other's work (with ideal sensors, the code before the chain existed: sharing one
+        // body, the two paths cost the ideal one ~20 instructions of spills).
+        if self.chain.is_ideal() {
+            self.step_through::<false>()
+        } else {
+            self.step_through::<true>()
+        }
+    }
+
+    /// The step with (`CHAIN`) or without the measurement chain between plant and controller.
+    #[inline(never)]
+    fn step_through<const CHAIN: bool>(&mut self) -> Record {
         if let Some((r, e)) = self.schedule.due(self.tick) {
             self.plant.set_scales(r, e);
         }
@@ -248,18 +309,16 @@ impl<R: Precision> Simulation<R> {
         let st = self.plant.state();
         let reference = self.plant.companion();
         let pose_ref = reference.pose;
+        let (m, trig) = if CHAIN {
+            let p = &self.plant;
+            let s = self.chain.sample(&st, p.heading_trig(), p.wheel_angles(), p.wheel_increments());
+            (s.m, s.trig)
+        } else {
+            (Measurement::from(&st), self.plant.heading_trig())
+        };
         // The seam: the controller's inputs in its precision, its signals widened back.
         let (c_pose, c_trig, c_refs) = R::sim_inputs(&self.board, &reference, &self.reference.now);
-        let sig = self
-            .ctrl
-            .update_with_trig(
-                &Measurement::from(&st).cast(),
-                self.plant.heading_trig().cast(),
-                &c_pose,
-                c_trig,
-                &c_refs,
-            )
-            .to_f64();
+        let sig = self.ctrl.update_with_trig(&m.cast(), trig.cast(), &c_pose, c_trig, &c_refs).to_f64();
         let rec = Record {
             tick: self.tick,
             t,
@@ -276,6 +335,7 @@ impl<R: Precision> Simulation<R> {
             u: sig.u,
             saturation: sig.saturation,
             fault: sig.fault,
+            measured: if CHAIN { Some(m) } else { None },
         };
         if sig.fault && self.first_fault.is_none() {
             self.first_fault = Some(self.tick);
@@ -286,13 +346,15 @@ impl<R: Precision> Simulation<R> {
         self.t = self.tick.min(i64::MAX as u64) as i64 as f64 * self.dt;
         let (ds, dphi) = self.reference.next_arc(&self.scenario.trajectory, self.t, self.dt);
         R::sim_advance(&mut self.board, self.tick);
-        self.plant.step_with(sig.u, ds, dphi);
+        let u = if CHAIN { self.chain.actuate(Command { u: rec.u, duty: rec.u }).u } else { rec.u };
+        self.plant.step_with(u, ds, dphi);
         rec
     }
 
     /// Back to t = 0 with the initial state.
     pub fn reset(&mut self) {
         self.plant.reset(self.cfg.initial_pose);
+        self.chain.reset(&self.plant.state(), self.plant.heading_trig(), self.plant.wheel_angles());
         self.ctrl.reset();
         self.schedule.rewind();
         self.reference = ReferenceRobot::new(&self.scenario.trajectory);
@@ -348,11 +410,16 @@ impl<R: Precision> Simulation<R> {
     pub fn controller(&self) -> &Controller<R> {
         &self.ctrl
     }
+
+    /// The measurement chain.
+    pub fn sensors(&self) -> &MeasurementChain {
+        &self.chain
+    }
 }
 
 /// A [`Simulation`] of either precision, chosen at run time ([`Scalar`]), for the front ends
 /// that take the precision as a value. Each method is the variant's.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 // The variants differ by the controller's size (both are tens of KB); there is no heap to box in.
 #[allow(clippy::large_enum_variant)]
 pub enum AnySimulation {

@@ -181,6 +181,13 @@ pub struct DdwmrControllerConfig {
     /// `DDWMR_PRECISION_F64` (the default) or `DDWMR_PRECISION_F32` (appended after version 1:
     /// a caller compiled against version 1 gets double precision).
     pub precision: u32,
+    /// Appended after version 1: the measurement chain whose raw samples
+    /// `ddwmr_controller_step_raw` decodes (default: ideal, the raw sample's values in SI units
+    /// are the measurement).
+    pub sensors: crate::DdwmrSensorConfig,
+    /// Appended after version 1: where the robot starts (the odometry's start pose; default the
+    /// origin).
+    pub initial_pose: DdwmrPose,
 }
 
 /// Smallest `struct_size` accepted: where version 1 ends (its last field, `segments`). Fields
@@ -287,6 +294,8 @@ impl DdwmrControllerConfig {
             segment_count: traj.segments().len() as u32,
             segments,
             precision: DDWMR_PRECISION_F64,
+            sensors: (&ddwmr_core::sensors::SensorConfig::ideal()).into(),
+            initial_pose: DdwmrPose { x: 0.0, y: 0.0, phi: 0.0 },
         }
     }
 
@@ -450,6 +459,19 @@ mod tests {
         let bad = DdwmrControllerConfig { precision: 2, ..c };
         let e = bad.scalar().unwrap_err();
         assert_eq!((e.status, e.value), (DDWMR_ERR_BAD_ENUM, 2.0));
+        // Version 2 appended the precision, the measurement chain and the start pose after
+        // version 1's end.
+        assert_eq!(core::mem::offset_of!(DdwmrControllerConfig, precision), CONTROLLER_CONFIG_V1);
+        assert!(core::mem::offset_of!(DdwmrControllerConfig, sensors) > CONTROLLER_CONFIG_V1);
+        assert_eq!(c.sensors.to_core().unwrap(), ddwmr_core::sensors::SensorConfig::ideal());
+        // A version-1 caller's struct keeps the defaults (the ideal chain) for them.
+        let mut old = DdwmrControllerConfig::paper(DDWMR_AVERAGE);
+        old.struct_size = CONTROLLER_CONFIG_V1 as u32;
+        old.sensors.pose = 1;
+        // SAFETY: `old` is a whole struct; read_sized reads its first CONTROLLER_CONFIG_V1 bytes.
+        let read =
+            unsafe { read_sized(&old, DdwmrControllerConfig::paper(0), CONTROLLER_CONFIG_V1) }.unwrap();
+        assert_eq!(read.sensors.pose, 0);
         let (cc, traj, wd) = c.core_config().unwrap();
         let mut paper = ControllerConfig { kind: ControllerKind::Average, ..ControllerConfig::default() };
         // b and J are derived again when the controller validates; compare what C sets.

@@ -332,3 +332,58 @@ pub(crate) fn law_sigma_delta<'py>(
     out.extend(s.iter().map(|&d| m.step(d)));
     Ok((PyArray1::from_vec(py, out), m.state()))
 }
+
+/// Encoder counts ⌊θ·N/(2π)⌋ of wheel angles `theta` (rad) for an encoder of `counts_per_rev`
+/// counts per revolution of its shaft on `mount` ("motor": behind the `gear_ratio` gearbox, or
+/// "wheel"), as the 32-bit counter register holds them (wrapping modulo 2³²); returns (counts,
+/// one count's angle in rad). The core's counter.
+#[pyfunction]
+pub(crate) fn law_encoder_counts<'py>(
+    py: Python<'py>,
+    theta: PyReadonlyArray1<'py, f64>,
+    counts_per_rev: u32,
+    mount: &str,
+    gear_ratio: f64,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, f64)> {
+    use ddwmr_core::sensors::{Counters, Encoder};
+    let mount = crate::errors::parse_name(py, mount)?;
+    let e = Encoder { counts_per_rev, mount, gear_ratio }.validated().map_err(config_err)?;
+    let c = Counters::new(&e);
+    let s = theta.as_slice().map_err(|_| PyValueError::new_err("theta must be contiguous"))?;
+    let out = s.iter().map(|&t| f64::from(c.counts([t, t])[0])).collect();
+    Ok((PyArray1::from_vec(py, out), e.count_angle()))
+}
+
+/// What an ADC channel (`bits`, ±`full_scale` V, `gain`, `offset`, σ = `noise`) reads for true
+/// values `x` with standard normal samples `n`. The core's channel.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn law_adc_read<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArray1<'py, f64>,
+    n: PyReadonlyArray1<'py, f64>,
+    bits: u32,
+    full_scale: f64,
+    gain: f64,
+    offset: f64,
+    noise: f64,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    use ddwmr_core::sensors::adc::{AdcChannel, Coded, Which};
+    let ch =
+        AdcChannel { bits, full_scale, gain, offset, noise }.validated(Which::Channel).map_err(config_err)?;
+    let c = Coded::new(&ch);
+    map1(py, [x, n], |[x, n]| c.read(x, n))
+}
+
+/// `count` standard normal samples of the measurement noise generator seeded with `seed`
+/// (groups of four in order, as the chain draws them: v_r, v_l, i_r, i_l each tick).
+#[pyfunction]
+pub(crate) fn law_gaussian<'py>(py: Python<'py>, seed: u64, count: usize) -> Bound<'py, PyArray1<f64>> {
+    let mut g = ddwmr_core::sensors::Gaussian::new(seed);
+    let mut out = Vec::with_capacity(count + 3);
+    while out.len() < count {
+        out.extend(g.quad());
+    }
+    out.truncate(count);
+    PyArray1::from_vec(py, out)
+}

@@ -5,7 +5,7 @@
 //!
 //! One module per topic: [`errors`] (the one mapping of core errors), [`conversions`] (Python
 //! value classes to core types), [`validation`], [`simulation`], [`plant`], [`laws`],
-//! [`metrics`], [`power_stage`], [`realtime`]; [`gil`] holds the one helper that releases the GIL for long work.
+//! [`metrics`], [`power_stage`], [`sensors`], [`realtime`]; [`gil`] holds the one helper that releases the GIL for long work.
 
 mod conversions;
 mod errors;
@@ -15,6 +15,7 @@ mod metrics;
 mod plant;
 mod power_stage;
 mod realtime;
+mod sensors;
 mod simulation;
 mod validation;
 
@@ -27,9 +28,9 @@ mod _ddwmr {
     use super::errors::{_panic_for_test, ConfigError};
     #[pymodule_export]
     use super::laws::{
-        law_average_duty, law_average_gains, law_bezier_psi, law_flatness_gains, law_flatness_voltage,
-        law_kinematic_errors, law_sigma_delta, law_switched_current_ref, law_switched_u, law_trajectory_eval,
-        law_wheel_speed_refs,
+        law_adc_read, law_average_duty, law_average_gains, law_bezier_psi, law_encoder_counts,
+        law_flatness_gains, law_flatness_voltage, law_gaussian, law_kinematic_errors, law_sigma_delta,
+        law_switched_current_ref, law_switched_u, law_trajectory_eval, law_wheel_speed_refs,
     };
     #[pymodule_export]
     use super::metrics::compute_metrics;
@@ -37,6 +38,8 @@ mod _ddwmr {
     use super::plant::Plant;
     #[pymodule_export]
     use super::power_stage::check_power_stage;
+    #[pymodule_export]
+    use super::sensors::{check_adc, check_sensors};
     #[pymodule_export]
     use super::simulation::{decimate, record_hash, Record, Simulation, TraceChunks, TraceDecimator};
     #[pymodule_export]

@@ -13,13 +13,16 @@ use crate::errors::config_err;
 use crate::gil::detached_slices;
 use crate::simulation::{columns, to_dict};
 
-pub(crate) const PLANT_SIGNALS: [&str; 14] =
-    ["t", "x", "y", "phi", "omega_r", "omega_l", "v_r", "v_l", "i_r", "i_l", "ia_r", "ia_l", "vc_r", "vc_l"];
+pub(crate) const PLANT_SIGNALS: [&str; 16] = [
+    "t", "x", "y", "phi", "omega_r", "omega_l", "v_r", "v_l", "i_r", "i_l", "ia_r", "ia_l", "vc_r", "vc_l",
+    "theta_r", "theta_l",
+];
 
-fn plant_values(t: f64, s: &core_::PlantState) -> [f64; 14] {
+fn plant_values(t: f64, p: &core_::Plant) -> [f64; 16] {
+    let (s, th) = (p.state(), p.wheel_angles());
     [
         t, s.pose.x, s.pose.y, s.pose.phi, s.omega[0], s.omega[1], s.v[0], s.v[1], s.i[0], s.i[1], s.ia[0],
-        s.ia[1], s.vc[0], s.vc[1],
+        s.ia[1], s.vc[0], s.vc[1], th[0], th[1],
     ]
 }
 
@@ -95,7 +98,7 @@ impl Plant {
     /// The current state as a dict of floats.
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        let v = plant_values(self.time(), &self.plant.state());
+        let v = plant_values(self.time(), &self.plant);
         for (k, x) in PLANT_SIGNALS.iter().zip(v) {
             d.set_item(k, x)?;
         }
@@ -124,19 +127,19 @@ impl Plant {
         let mut cols = columns(PLANT_SIGNALS.len(), n as u64 + 1)?;
         let Self { plant, tick, .. } = self;
         let dt = plant.dt();
-        let push = |cols: &mut Vec<Vec<f64>>, t: f64, s: &core_::PlantState| {
-            for (c, v) in cols.iter_mut().zip(plant_values(t, s)) {
+        let push = |cols: &mut Vec<Vec<f64>>, t: f64, p: &core_::Plant| {
+            for (c, v) in cols.iter_mut().zip(plant_values(t, p)) {
                 c.push(v);
             }
         };
-        push(&mut cols, *tick as f64 * dt, &plant.state());
+        push(&mut cols, *tick as f64 * dt, plant);
         let mut row = 0;
         let done = detached_slices(py, n as u64, |m| {
             for _ in 0..m {
                 plant.step([view[(row, 0)], view[(row, 1)]]);
                 row += 1;
                 *tick += 1;
-                push(&mut cols, *tick as f64 * dt, &plant.state());
+                push(&mut cols, *tick as f64 * dt, plant);
             }
         });
         done.map_err(|(e, _)| e)?;

@@ -69,6 +69,11 @@ getters! {
     v_r => |r| r.v[0]; v_l => |r| r.v[1]; v_r_ref => |r| r.v_ref[0]; v_l_ref => |r| r.v_ref[1];
     i_r => |r| r.i[0]; i_l => |r| r.i[1]; ia_r => |r| r.ia[0]; ia_l => |r| r.ia[1];
     u_r => |r| r.u[0]; u_l => |r| r.u[1];
+    x_meas => |r| r.seen().pose.x; y_meas => |r| r.seen().pose.y;
+    phi_meas => |r| r.seen().pose.phi;
+    omega_r_meas => |r| r.seen().omega[0]; omega_l_meas => |r| r.seen().omega[1];
+    v_r_meas => |r| r.seen().v[0]; v_l_meas => |r| r.seen().v[1];
+    i_r_meas => |r| r.seen().i[0]; i_l_meas => |r| r.seen().i[1];
 }
 
 pub(crate) fn to_dict<'py>(
@@ -97,7 +102,7 @@ pub(crate) struct Simulation {
 #[pymethods]
 impl Simulation {
     #[new]
-    #[pyo3(signature = (controller, scenario, params, gains, plant, rate_hz, initial_pose, truth=None, td=None, omega_ref_dot="dirty", rates_hz=None, metrics_from=None, power_stage=None, precision="f64"))]
+    #[pyo3(signature = (controller, scenario, params, gains, plant, rate_hz, initial_pose, truth=None, td=None, omega_ref_dot="dirty", rates_hz=None, metrics_from=None, power_stage=None, sensors=None, seed=0, precision="f64"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         controller: &str,
@@ -113,6 +118,8 @@ impl Simulation {
         rates_hz: Option<&Bound<'_, PyAny>>,
         metrics_from: Option<&Bound<'_, PyAny>>,
         power_stage: Option<&Bound<'_, PyAny>>,
+        sensors: Option<&Bound<'_, PyAny>>,
+        seed: u64,
         precision: &str,
     ) -> PyResult<Self> {
         let py = scenario.py();
@@ -141,6 +148,8 @@ impl Simulation {
         };
         sc_cfg.plant = plant_model(py, plant)?;
         sc_cfg.power_stage = crate::power_stage::optional(power_stage)?;
+        sc_cfg.sensors = crate::sensors::optional(sensors)?;
+        sc_cfg.seed = seed;
         sc_cfg.initial_pose = pose_from(initial_pose)?;
         let metrics_from = real_opt(metrics_from, "metrics_from")?.unwrap_or(2.0);
         let acc = MetricsAccumulator::window(metrics_from).map_err(config_err)?;

@@ -114,6 +114,7 @@ pub(crate) fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("paper_segments", segs)?;
     d.set_item("td", DerivativeConfig::default().td)?;
     crate::power_stage::add_defaults(&d)?;
+    crate::sensors::add_defaults(&d)?;
     Ok(d)
 }
 
@@ -131,7 +132,7 @@ pub(crate) fn builtin_events(
 /// The option names every front end accepts, from the core (`BUILTIN_SCENARIOS`,
 /// `CONTROLLERS`, `PLANTS`, `OMEGA_REF_DOT`, `QUANTITIES`, `CONVERTERS`) and the stable
 /// identifiers of `ConfigError.reason` (`REASONS`).
-pub(crate) fn names() -> [(&'static str, &'static [&'static str]); 9] {
+pub(crate) fn names() -> [(&'static str, &'static [&'static str]); 12] {
     [
         ("BUILTIN_SCENARIOS", &core_::scenario::BUILTIN),
         ("CONTROLLERS", ControllerKind::NAMES),
@@ -141,6 +142,9 @@ pub(crate) fn names() -> [(&'static str, &'static [&'static str]); 9] {
         ("CONVERTERS", Converter::NAMES),
         ("RECTIFIERS", ddwmr_core::Rectifier::NAMES),
         ("PRECISIONS", ddwmr_core::Scalar::NAMES),
+        ("POSE_SOURCES", ddwmr_core::PoseSource::NAMES),
+        ("SPEED_SOURCES", ddwmr_core::SpeedSource::NAMES),
+        ("MOUNTS", ddwmr_core::Mount::NAMES),
         ("REASONS", &Reason::IDS),
     ]
 }

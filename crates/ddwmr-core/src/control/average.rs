@@ -95,7 +95,7 @@ impl DutyCoef {
 /// The accumulator is bounded by construction, so it needs no compensation in `f32` either:
 /// s − u is exact (Sterbenz: s ∈ [½, 3/2) when u = 1), and the one rounding per tick, of
 /// acc + d, is at most 2⁻²⁴ (|s| < 2): the mean of u follows the mean of the duty to within
-/// 1/N + 6·10⁻⁸ however long the run (docs/model.md §9).
+/// 1/N + 6·10⁻⁸ however long the run (docs/model.md §10).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SigmaDelta<R = f64> {
     acc: R,

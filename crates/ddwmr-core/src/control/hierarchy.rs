@@ -186,7 +186,7 @@ struct Design<R: Real> {
 }
 
 /// Both wheels' controller states, lane 0 = right. The integrals are [`Sum`]s: plain sums in
-/// `f64`, compensated in `f32` (docs/model.md §9).
+/// `f64`, compensated in `f32` (docs/model.md §10).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 struct WheelStates<R: Real> {
     int_w: Sum<PerWheel<R>>,
@@ -209,7 +209,7 @@ fn set_bits(bits: u8, right_bit: u8, sat: [bool; 2]) -> u8 {
 /// A hierarchical controller: allocation-free, panic-free, constant work per [`update`].
 /// `R` is the scalar it computes in: `f64` (the default: [`Controller::new`]) or `f32`
 /// ([`Controller::<f32>::with_precision`](Controller::with_precision)), for cores with a
-/// single-precision FPU only (docs/model.md §9).
+/// single-precision FPU only (docs/model.md §10).
 ///
 /// [`update`]: Controller::update
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -327,7 +327,9 @@ impl<R: Real> Controller<R> {
     ///
     /// A non-finite measurement is caught by the same check as a non-finite result, after the
     /// levels ran on it: what they computed is discarded and the safe state latched.
-    #[inline]
+    // Always: the closed loop instantiates its step twice (with and without the measurement
+    // chain), and the inliner would otherwise leave both copies a call.
+    #[inline(always)]
     pub fn update_with_trig(
         &mut self,
         m: &Measurement<R>,

@@ -35,6 +35,11 @@ pub fn round(x: f64) -> f64 {
     libm::round(x)
 }
 
+#[inline(always)]
+pub fn exp(x: f64) -> f64 {
+    libm::exp(x)
+}
+
 /// Wraps an angle to (−π, π] without a data-dependent loop.
 #[inline]
 pub fn wrap_angle(a: f64) -> f64 {

@@ -1,5 +1,5 @@
 //! Sine and cosine computed in single precision only, for the `f32` controller's step
-//! (docs/model.md §9). `libm::sinf` and `libm::cosf` evaluate their kernels in double
+//! (docs/model.md §10). `libm::sinf` and `libm::cosf` evaluate their kernels in double
 //! precision, which a Cortex-M4F or M33 computes in software; these use nothing but `f32`
 //! additions and multiplications (and one conversion to and from `i32`), which their FPUs do in
 //! hardware.
@@ -18,7 +18,7 @@
 //! resolved to 10⁻³ rad). Non-finite arguments give NaN.
 //!
 //! Sine and cosine are the only transcendental functions on the `f32` controller's step: it
-//! takes no square root and no arctangent (docs/model.md §9), so none is provided here. The
+//! takes no square root and no arctangent (docs/model.md §10), so none is provided here. The
 //! firmware check (`scripts/soft_double_calls.py`) fails if the step ever reaches a software
 //! double routine, e.g. through a `libm` `f32` function added later.
 

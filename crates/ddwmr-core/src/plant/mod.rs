@@ -97,6 +97,10 @@ pub struct Plant {
     out: [PerWheel; 2],
     /// The diode stage's tables and counters; `None` for a synchronous stage.
     diode: Option<DiodeState>,
+    /// Wheel angles θ_j (rad), the running sum of `dtheta`.
+    theta: PerWheel,
+    /// The last step's exact wheel-angle increments Δθ_j = ∫ω_j dt (rad; 0 before the first).
+    dtheta: PerWheel,
     r_scale: [f64; 2],
     e_scale: [f64; 2],
     /// Supply voltage actually applied, E_j·scale_j, V.
@@ -191,6 +195,8 @@ impl Plant {
             stage,
             out: [PerWheel::splat(1.0), PerWheel::splat(0.0)],
             diode: None,
+            theta: PerWheel::default(),
+            dtheta: PerWheel::default(),
             r_scale: [1.0; 2],
             e_scale: [1.0; 2],
             e_now: [params.buck[0].e, params.buck[1].e],
@@ -465,7 +471,9 @@ impl Plant {
     /// [`step`](Self::step), moving the companion pose along an arc of length `companion_ds`
     /// (m) that turns by `companion_dphi` (rad) in the same instructions (the stepper moves the
     /// reference robot this way: one lane-wise arc update serves both).
-    #[inline]
+    // Always: the closed loop instantiates its step twice (with and without the measurement
+    // chain), and the inliner would otherwise leave both copies a call.
+    #[inline(always)]
     pub fn step_with(&mut self, u: [f64; 2], companion_ds: f64, companion_dphi: f64) {
         let (ds, dphi) = self.advance_wheels(u);
         self.poses.advance_arcs(PerWheel::new(ds, companion_ds), PerWheel::new(dphi, companion_dphi));
@@ -489,6 +497,8 @@ impl Plant {
         for x in &mut self.x {
             *x = x.flush_tiny();
         }
+        self.dtheta = PerWheel([dr, dl]);
+        self.theta += self.dtheta;
         (self.half_r * (dr + dl), self.r_over_2l * (dr - dl))
     }
 
@@ -506,6 +516,20 @@ impl Plant {
         let pose = Pose::new(self.poses.x.0[0], self.poses.y.0[0], self.poses.phi.0[0]);
         let out = if self.stage.esr == 0.0 { v.0 } else { (self.out[0] * v + self.out[1] * (i - ia)).0 };
         PlantState { pose, i: i.0, v: out, vc: v.0, ia: ia.0, omega: omega.0 }
+    }
+
+    /// Wheel angles θ_j, rad: the sum of every step's exact increment Δθ_j = ∫ω_j dt since
+    /// construction or reset (what an ideal encoder reads; positive forward).
+    #[inline]
+    pub fn wheel_angles(&self) -> [f64; 2] {
+        self.theta.0
+    }
+
+    /// The last step's exact wheel-angle increments Δθ_j = ∫ω_j dt over the tick, rad (0 before
+    /// the first step and after a reset): the arcs the pose moved along.
+    #[inline]
+    pub fn wheel_increments(&self) -> [f64; 2] {
+        self.dtheta.0
     }
 
     /// Sets both wheels' states (index 0 = right): inductor currents `i` (A), capacitor voltages
@@ -538,6 +562,8 @@ impl Plant {
     /// Back to rest at `pose` with nominal R and E (the diode stage's counters restart).
     pub fn reset(&mut self, pose: Pose) {
         self.x = [PerWheel::default(); 4];
+        self.theta = PerWheel::default();
+        self.dtheta = PerWheel::default();
         self.poses = PosePair::new(pose, Pose::default());
         self.set_scales([1.0; 2], [1.0; 2]);
         if let Some(d) = self.diode.as_mut() {

@@ -17,7 +17,7 @@
 //! and its reference robot in single precision ([`Precision`]), for cores with a
 //! single-precision FPU only. The I/O seam stays `f64` either way: the measurement read is
 //! rounded to the controller's scalar after the watchdog judged it, and the command is widened
-//! back before it is written (docs/model.md §9).
+//! back before it is written (docs/model.md §10).
 
 use super::executor::{Task, TickInfo};
 use super::watchdog::{Verdict, Watchdog};
@@ -265,8 +265,8 @@ impl<IO, R: Precision> ControlTask<IO, R> {
 impl<R: Precision> ControlTask<PlantIo, R> {
     /// The [`Record`] of the last tick, field for field what
     /// [`Simulation::step`](crate::Simulation::step) returns for the same tick: the plant's
-    /// state as sampled at t_k, the reference pose, the controller's signals and the switch
-    /// states written. `fault` is set once the safe state is latched, whatever the cause.
+    /// state as sampled at t_k, what the measurement chain gave the controller for it, the
+    /// reference pose, the controller's signals and the switch states written. `fault` is set once the safe state is latched, whatever the cause.
     /// Before the first tick it describes tick 0 with default signals.
     ///
     /// With a [`RecordHash`](crate::RecordHash) over these, a task-driven loop (e.g. firmware
@@ -291,6 +291,7 @@ impl<R: Precision> ControlTask<PlantIo, R> {
             u: l.command.u,
             saturation: s.saturation,
             fault: s.fault || self.safe.is_some(),
+            measured: (!self.io.sensors().is_ideal()).then_some(self.io.measured().m),
         }
     }
 }
