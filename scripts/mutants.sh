@@ -85,6 +85,8 @@ common=(
   --build-timeout 600
   # One mutant at a time: each build already uses every core.
   --jobs 1
+  # The scratch copy starts from this tree's target/ (built dependencies), not from nothing.
+  --copy-target true
   --colors never
 )
 
