@@ -91,9 +91,13 @@ common=(
 )
 
 # Pass 1: the physics tests.
+# Every integration test of the core but these: the golden record hashes, and the runtime's
+# (executor, pacing, watchdog, allocation) which check no physics and cost the most to build.
+not_physics=" golden runtime control_task alloc_free "
 physics=(--lib)
-for t in closed_loop controller_reference paper_values plant_rk4 power_stage scenario_events validation; do
-  physics+=(--test "$t")
+for t in crates/ddwmr-core/tests/*.rs; do
+  t=$(basename "$t" .rs)
+  case "$not_physics" in *" $t "*) ;; *) physics+=(--test "$t") ;; esac
 done
 status=0
 cargo mutants "${common[@]}" --output "$out/physics" ${extra[@]+"${extra[@]}"} -- "${physics[@]}" || status=$?

@@ -1,0 +1,38 @@
+//! Hand values at the edges of the laws' public functions that the unit tests next to them leave
+//! open (found by mutation testing, docs/mutants.md): the exact band edges of the switching law,
+//! the sigma-delta modulator's state.
+
+use ddwmr_core::control::average::SigmaDelta;
+use ddwmr_core::control::switched::switch;
+
+#[test]
+fn switching_law_holds_on_both_edges_of_a_hysteresis_band() {
+    // u = 0 for s ≥ h, u = 1 for s < −h, the last state in between: s = −h is inside the band
+    // (held, whatever the last state), s = h is not (u = 0).
+    for prev in [0.0, 1.0] {
+        assert_eq!(switch(-0.1, 0.1, prev), prev, "s = -h holds {prev}");
+        assert_eq!(switch(0.1, 0.1, prev), 0.0, "s = h opens");
+        assert_eq!(switch(-0.1000001, 0.1, prev), 1.0, "s < -h closes");
+    }
+}
+
+#[test]
+fn sigma_delta_state_is_the_accumulator() {
+    // Values exact in binary: acc = 0.125; d = 0.25 gives s = 0.375 → u = 0, acc = 0.375; then
+    // s = 0.625 → u = 1, acc = −0.375; then s = −0.125 → u = 0, acc = −0.125.
+    let mut m = SigmaDelta::with_state(0.125);
+    assert_eq!(m.state(), 0.125);
+    assert_eq!(m.step(0.25), 0.0);
+    assert_eq!(m.state(), 0.375);
+    assert_eq!(m.step(0.25), 1.0);
+    assert_eq!(m.state(), -0.375);
+    assert_eq!(m.step(0.25), 0.0);
+    assert_eq!(m.state(), -0.125);
+    // A modulator rebuilt from a state continues as the original would.
+    let mut copy = SigmaDelta::with_state(m.state());
+    for d in [0.7, 0.05, 1.0, 0.0, 0.5, 0.33] {
+        assert_eq!(copy.step(d), m.step(d));
+        assert_eq!(copy.state(), m.state());
+    }
+    assert_eq!(SigmaDelta::default().state(), 0.0);
+}
