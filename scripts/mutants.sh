@@ -28,8 +28,8 @@
 # outcomes.json; the script prints the counts of each pass.
 #
 # Cost: an incremental build of the core and the pass's test binaries per mutant (the `test`
-# profile: opt-level 3, incremental) plus the tests until the first failure; doc tests are not
-# run. On two cores shared with other builds: about 4 s a mutant in the first pass, 15 s in the
+# profile: opt-level 3, incremental; 1 for the unit pass) plus the tests; doc tests are not run.
+# On two cores shared with other builds: 5–10 s a mutant in the unit pass, about 15 s in the
 # others. --shard k/n splits a run across machines or sessions.
 #
 # Install once: cargo install cargo-mutants --locked --version '^27'
@@ -135,8 +135,12 @@ for a in ${extra[@]+"${extra[@]}"}; do
   esac
 done
 
+# The unit pass builds at opt-level 1: about three times faster to compile than the test
+# profile's 3, and the unit tests still take seconds. (Rust does not reorder float operations at
+# any level, so the results are the same bits.)
 status=0
-cargo mutants "${common[@]}" --output "$out/unit" ${extra[@]+"${extra[@]}"} -- --lib || status=$?
+CARGO_PROFILE_TEST_OPT_LEVEL=1 cargo mutants "${common[@]}" --output "$out/unit" ${extra[@]+"${extra[@]}"} -- --lib \
+  || status=$?
 if [ "$list_only" -eq 1 ]; then
   exit "$status"
 fi
