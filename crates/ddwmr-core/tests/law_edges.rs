@@ -1,6 +1,6 @@
 //! Hand values at the edges of the laws' public functions that the unit tests next to them leave
 //! open (found by mutation testing, docs/mutants.md): the exact band edges of the switching law,
-//! the sigma-delta modulator's state.
+//! the sigma-delta modulator's state, the tolerance and range of rate groups given in Hz.
 
 use ddwmr_core::control::average::SigmaDelta;
 use ddwmr_core::control::switched::switch;
@@ -35,4 +35,22 @@ fn sigma_delta_state_is_the_accumulator() {
         assert_eq!(copy.state(), m.state());
     }
     assert_eq!(SigmaDelta::default().state(), 0.0);
+}
+
+#[test]
+fn rate_groups_from_hz_edges() {
+    use ddwmr_core::{RateGroups, Reason};
+    // A level rate within the relative tolerance (1e-9 of the quotient) of a divisor is that
+    // divisor: 50 kHz / (1 kHz·(1 − 5e-10)) = 50·(1 + 5e-10) to rounding, off by 2.5e-8 < 5e-8.
+    let g = RateGroups::from_hz(50_000.0, [1_000.0 * (1.0 - 5e-10), 50_000.0, 50_000.0]).unwrap();
+    assert_eq!(g.divisor, [50, 1, 1]);
+    // Twice as far off (1e-7 against 5e-8) it is not.
+    let e = RateGroups::from_hz(50_000.0, [1_000.0 * (1.0 - 2e-9), 50_000.0, 50_000.0]).unwrap_err();
+    assert_eq!((e.param, e.reason), ("rates.high_hz", Reason::NotDivisor));
+    // The largest divisor a u32 holds is accepted, one more is not.
+    let max = f64::from(u32::MAX);
+    let g = RateGroups::from_hz(max, [1.0, 1.0, max]).unwrap();
+    assert_eq!(g.divisor, [u32::MAX, u32::MAX, 1]);
+    let e = RateGroups::from_hz(max + 1.0, [1.0, max + 1.0, max + 1.0]).unwrap_err();
+    assert_eq!((e.param, e.reason), ("rates.high_hz", Reason::NotDivisor));
 }
