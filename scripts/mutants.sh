@@ -82,15 +82,32 @@ for a in ${extra[@]+"${extra[@]}"}; do
 done
 mkdir -p "$out"
 
-# The private copy: every tracked or untracked, not ignored file, with its modification time (so
-# cargo rebuilds only what changed since the last run); files gone from the tree go from it too.
+# The private copy: every tracked or untracked, not ignored file. Only files whose content
+# differs are copied, and with a new modification time, so cargo rebuilds exactly what changed
+# (a copy keeping an older time than the last build of a mutant would pass for built already).
+# Files gone from the working tree go from the copy too.
 tree="$root/target/mutants/tree"
 mkdir -p "$tree"
-find "$tree" -mindepth 1 -maxdepth 1 ! -name target -exec rm -rf {} +
+wanted=$(mktemp)
+trap 'rm -f "$wanted"' EXIT
 git ls-files -z --cached --others --exclude-standard | while IFS= read -r -d '' f; do
   # Files only (a submodule's entry is a directory; deleted files are still listed as cached).
-  if [ -f "$f" ] || [ -L "$f" ]; then printf '%s\0' "$f"; fi
-done | xargs -0 cp -P -p --parents -t "$tree"
+  if [ -f "$f" ] || [ -L "$f" ]; then
+    printf '%s\n' "$f" >>"$wanted"
+    if [ -L "$f" ]; then
+      same=$([ "$(readlink "$f")" = "$(readlink "$tree/$f" 2>/dev/null)" ] && echo 1 || echo 0)
+    else
+      same=$(cmp -s "$f" "$tree/$f" && echo 1 || echo 0)
+    fi
+    if [ "$same" = 0 ]; then
+      mkdir -p "$tree/$(dirname "$f")"
+      rm -f "$tree/$f"
+      cp -P "$f" "$tree/$f"
+    fi
+  fi
+done
+(cd "$tree" && find . -path ./target -prune -o \( -type f -o -type l \) -print | sed 's|^\./||') | sort \
+  | comm -23 - <(sort "$wanted") | while IFS= read -r f; do rm -f "$tree/$f"; done
 
 common=(
   # In place in the private copy (so one mutant at a time: each build uses every core anyway).
