@@ -145,7 +145,7 @@ impl Reference {
     }
 
     fn fires(&self, level: usize) -> bool {
-        self.tick >= self.phase[level] && (self.tick - self.phase[level]) % self.divisor[level] == 0
+        self.tick >= self.phase[level] && (self.tick - self.phase[level]).is_multiple_of(self.divisor[level])
     }
 
     fn update(&mut self, m: &Input) -> Signals {
@@ -205,7 +205,7 @@ impl Reference {
                 }
                 s.theta[j] = theta;
             }
-            s.saturation = (s.saturation & !3) | u8::from(sat[0]) | 2 * u8::from(sat[1]);
+            s.saturation = (s.saturation & !3) | u8::from(sat[0]) | (2 * u8::from(sat[1]));
         }
 
         if fire[2] {
@@ -245,7 +245,7 @@ impl Reference {
                 }
             }
             if g.average {
-                s.saturation = (s.saturation & !12) | 4 * u8::from(sat[0]) | 8 * u8::from(sat[1]);
+                s.saturation = (s.saturation & !12) | (4 * u8::from(sat[0])) | (8 * u8::from(sat[1]));
             }
         }
         if g.average {
