@@ -1,0 +1,189 @@
+#!/usr/bin/env bash
+# Mutation testing of the core's physics with cargo-mutants (27.x): every mutant of the files
+# given (default: the control laws, the plant, the pose, the trajectory and the metrics) must
+# make some Rust test of ddwmr-core fail. Not part of .ci/run (hours for the whole set); run it on
+# the files a change touches before submitting. Figures of the last run: docs/mutants.md.
+#
+# Usage: bash scripts/mutants.sh [FILE...] [-- CARGO-MUTANTS-OPTION...]
+#   bash scripts/mutants.sh crates/ddwmr-core/src/control/average.rs
+#   bash scripts/mutants.sh 'crates/ddwmr-core/src/plant/*.rs' -- --shard 1/4
+#   bash scripts/mutants.sh -- --list          (what would run, without running it)
+# FILE may be a glob (quote it) relative to the repository root, as for `cargo mutants --file`.
+#
+# The mutants are built and tested in a private copy of the working tree (uncommitted changes
+# included), target/mutants/tree, kept between runs so that each build is incremental; the tree
+# itself is never modified. Three passes, each on what the one before did not catch, each with
+# its own output directory (under target/mutants, ignored by git; DDWMR_MUTANTS_OUT puts it
+# elsewhere; a --shard k/n run gets its own, `…/shard-k-of-n`):
+#   unit/mutants.out     the core's unit tests (`--lib`): a build of one test binary, so cheap;
+#   physics/mutants.out  the integration tests that check values (hand values, independent
+#                        references, closed-loop bounds, events): every file in
+#                        crates/ddwmr-core/tests but the golden record hashes and the runtime's
+#                        tests. A hash catches any change of the results, so a mutant only it
+#                        catches is one the physics tests would let through;
+#   all/mutants.out      every test of the crate (`cargo test -p ddwmr-core --lib --tests`).
+#                        What this pass misses, the whole suite misses; what it catches was
+#                        caught only by the hashes or the runtime tests.
+# Each holds caught.txt, missed.txt, timeout.txt, unviable.txt (one mutant a line) and
+# outcomes.json; the script prints the counts of each pass.
+#
+# Cost: an incremental build of the core and the pass's test binaries per mutant (the `test`
+# profile: opt-level 3, incremental; 1 for the unit pass) plus the tests; doc tests are not run.
+# On two cores shared with other builds: 5–10 s a mutant in the unit pass, about 15 s in the
+# others. --shard k/n splits a run across machines or sessions.
+#
+# Install once: cargo install cargo-mutants --locked --version '^27'
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$(pwd)
+
+if ! cargo mutants --version >/dev/null 2>&1; then
+  echo "scripts/mutants.sh: cargo-mutants is missing: cargo install cargo-mutants --locked --version '^27'" >&2
+  exit 2
+fi
+version=$(cargo mutants --version | awk '{print $2}')
+case "$version" in
+  27.*) ;;
+  *) echo "scripts/mutants.sh: cargo-mutants $version found, 27.x expected (results may differ)" >&2 ;;
+esac
+
+core=crates/ddwmr-core/src
+files=()
+extra=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --) shift; extra=("$@"); break ;;
+    -*) echo "scripts/mutants.sh: options go after --: $1" >&2; exit 2 ;;
+    *) files+=("$1"); shift ;;
+  esac
+done
+if [ ${#files[@]} -eq 0 ]; then
+  files=("$core/control/*.rs" "$core/plant/*.rs" "$core/pose.rs" "$core/trajectory.rs" "$core/metrics.rs")
+fi
+file_args=()
+for f in "${files[@]}"; do
+  file_args+=(--file "$f")
+done
+
+out=${DDWMR_MUTANTS_OUT:-target/mutants}
+case "$out" in /*) ;; *) out="$root/$out" ;; esac
+list_only=0
+next_is_shard=0
+for a in ${extra[@]+"${extra[@]}"}; do
+  if [ "$next_is_shard" -eq 1 ]; then
+    out="$out/shard-${a%/*}-of-${a#*/}"
+    next_is_shard=0
+  fi
+  case "$a" in
+    --list | --list-files) list_only=1 ;;
+    --shard) next_is_shard=1 ;;
+    --shard=*) s=${a#--shard=}; out="$out/shard-${s%/*}-of-${s#*/}" ;;
+  esac
+done
+mkdir -p "$out"
+
+# The private copy: every tracked or untracked, not ignored file. Only files whose content
+# differs are copied, and with a new modification time, so cargo rebuilds exactly what changed
+# (a copy keeping an older time than the last build of a mutant would pass for built already).
+# Files gone from the working tree go from the copy too.
+tree="$root/target/mutants/tree"
+mkdir -p "$tree"
+wanted=$(mktemp)
+trap 'rm -f "$wanted"' EXIT
+git ls-files -z --cached --others --exclude-standard | while IFS= read -r -d '' f; do
+  # Files only (a submodule's entry is a directory; deleted files are still listed as cached).
+  if [ -f "$f" ] || [ -L "$f" ]; then
+    printf '%s\n' "$f" >>"$wanted"
+    if [ -L "$f" ]; then
+      same=$([ "$(readlink "$f")" = "$(readlink "$tree/$f" 2>/dev/null)" ] && echo 1 || echo 0)
+    else
+      same=$(cmp -s "$f" "$tree/$f" && echo 1 || echo 0)
+    fi
+    if [ "$same" = 0 ]; then
+      mkdir -p "$tree/$(dirname "$f")"
+      rm -f "$tree/$f"
+      cp -P "$f" "$tree/$f"
+    fi
+  fi
+done
+(cd "$tree" && find . -path ./target -prune -o \( -type f -o -type l \) -print | sed 's|^\./||') | sort \
+  | comm -23 - <(sort "$wanted") | while IFS= read -r f; do rm -f "$tree/$f"; done
+
+common=(
+  # In place in the private copy (so one mutant at a time: each build uses every core anyway).
+  --dir "$tree"
+  --in-place
+  --package ddwmr-core
+  "${file_args[@]}"
+  # A mutant that makes a loop endless (the root finder's bisection, say) is cut off: three
+  # times the unmutated pass's time, at least 60 s; a build may take 10 minutes (the first one
+  # compiles the dependencies).
+  --timeout-multiplier 3
+  --minimum-test-timeout 60
+  --build-timeout 600
+  --colors never
+)
+
+count() { if [ -f "$1" ]; then wc -l <"$1" | tr -d ' '; else echo 0; fi; }
+summary() {
+  local o="$out/$1/mutants.out"
+  echo "scripts/mutants.sh: $1 pass ($o): caught $(count "$o/caught.txt"), missed $(count "$o/missed.txt")," \
+    "timeout $(count "$o/timeout.txt"), unviable $(count "$o/unviable.txt")"
+}
+
+# Every integration test of the core but these: the golden record hashes, and the runtime's
+# (executor, pacing, watchdog, allocation), which check no physics and cost the most to build.
+not_physics=" golden runtime control_task alloc_free "
+physics=()
+for t in crates/ddwmr-core/tests/*.rs; do
+  t=$(basename "$t" .rs)
+  case "$not_physics" in *" $t "*) ;; *) physics+=(--test "$t") ;; esac
+done
+
+# The shard option is given to the first pass only: the later ones select its survivors by name.
+rest=()
+skip=0
+for a in ${extra[@]+"${extra[@]}"}; do
+  if [ "$skip" -eq 1 ]; then skip=0; continue; fi
+  case "$a" in
+    --shard) skip=1 ;;
+    --shard=*) ;;
+    *) rest+=("$a") ;;
+  esac
+done
+
+# The unit pass builds at opt-level 1: about three times faster to compile than the test
+# profile's 3, and the unit tests still take seconds. (Rust does not reorder float operations at
+# any level, so the results are the same bits.)
+status=0
+CARGO_PROFILE_TEST_OPT_LEVEL=1 cargo mutants "${common[@]}" --output "$out/unit" ${extra[@]+"${extra[@]}"} -- --lib \
+  || status=$?
+if [ "$list_only" -eq 1 ]; then
+  exit "$status"
+fi
+summary unit
+
+previous=unit
+for pass in physics all; do
+  rm -rf "${out:?}/$pass"
+  # cargo-mutants exit codes: 0 nothing missed, 2 some missed, 3 some timed out, others errors.
+  if [ "$status" -ne 2 ] && [ "$status" -ne 3 ]; then
+    break
+  fi
+  # The survivors by their exact names (file:line:col: description), regex-escaped and anchored.
+  select=()
+  while IFS= read -r name; do
+    select+=(--re "^$(printf '%s' "$name" | sed 's/[][\\.*+?(){}|^$]/\\&/g')\$")
+  done < <(cat "$out/$previous/mutants.out/missed.txt" "$out/$previous/mutants.out/timeout.txt" 2>/dev/null)
+  if [ "$pass" = physics ]; then
+    tests=("${physics[@]}")
+  else
+    tests=(--lib --tests)
+  fi
+  status=0
+  cargo mutants "${common[@]}" --output "$out/$pass" "${select[@]}" ${rest[@]+"${rest[@]}"} -- "${tests[@]}" \
+    || status=$?
+  summary "$pass"
+  previous=$pass
+done
+exit "$status"
