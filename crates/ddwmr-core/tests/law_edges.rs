@@ -34,7 +34,7 @@ fn sigma_delta_state_is_the_accumulator() {
         assert_eq!(copy.step(d), m.step(d));
         assert_eq!(copy.state(), m.state());
     }
-    assert_eq!(SigmaDelta::default().state(), 0.0);
+    assert_eq!(SigmaDelta::<f64>::default().state(), 0.0);
 }
 
 #[test]
