@@ -64,7 +64,7 @@ fn main() -> ! {
             errors = black_box(errors.wrapping_add(1));
         }
     };
-    let Ok(mut task) = ControlTask::new(&cfg.controller, &sc.trajectory, wd, io) else {
+    let Ok(mut task) = ControlTask::new(&cfg.controller, &sc.trajectory, wd, io.clone()) else {
         loop {
             errors = black_box(errors.wrapping_add(1));
         }
