@@ -71,3 +71,35 @@ fn fault_count_counts_each_entry_into_the_safe_state() {
         assert_eq!(c.fault_count(), n, "reset keeps the count");
     }
 }
+
+#[test]
+fn any_single_non_finite_measurement_trips_and_finite_ones_do_not() {
+    // Each of the nine measured values on its own, as NaN, +inf and -inf, on a controller that
+    // has run (so its signals are non-zero) and on both hierarchies.
+    let set: [fn(&mut Measurement, f64); 9] = [
+        |m, x| m.pose.x = x,
+        |m, x| m.pose.y = x,
+        |m, x| m.pose.phi = x,
+        |m, x| m.omega[0] = x,
+        |m, x| m.omega[1] = x,
+        |m, x| m.v[0] = x,
+        |m, x| m.v[1] = x,
+        |m, x| m.i[0] = x,
+        |m, x| m.i[1] = x,
+    ];
+    for kind in [ControllerKind::Switched, ControllerKind::Average] {
+        let cfg = ControllerConfig { kind, ..ControllerConfig::default() };
+        for (n, put) in set.iter().enumerate() {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let mut c = Controller::new(&cfg).unwrap();
+                let ok = run(&mut c, 100);
+                assert!(ok.iter().all(|s| !s.fault), "{kind:?}: finite measurements must not trip");
+                let mut m = measurement(100);
+                put(&mut m, bad);
+                let s = c.update(&m, &Pose::new(0.3 * 100.0 * 2e-5, 0.0, 0.0), &refs());
+                assert_eq!(s, Signals { fault: true, ..Signals::default() }, "{kind:?} field {n} = {bad}");
+                assert_eq!(c.fault_count(), 1);
+            }
+        }
+    }
+}
