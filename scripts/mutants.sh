@@ -29,8 +29,7 @@
 #
 # Cost: an incremental build of the core and the pass's test binaries per mutant (the `test`
 # profile: opt-level 3, incremental; 1 for the unit pass) plus the tests; doc tests are not run.
-# On two cores shared with other builds: 5–10 s a mutant in the unit pass, about 15 s in the
-# others. --shard k/n splits a run across machines or sessions.
+# On two idle cores: 2.9 s a mutant in the unit pass (two jobs), about 10 s in the others. --shard k/n splits a run across machines or sessions.
 #
 # Install once: cargo install cargo-mutants --locked --version '^27'
 set -euo pipefail
@@ -110,7 +109,9 @@ done
   | comm -23 - <(sort "$wanted") | while IFS= read -r f; do rm -f "$tree/$f"; done
 
 common=(
-  # In place in the private copy (so one mutant at a time: each build uses every core anyway).
+  # In place in the private copy, one mutant at a time (the unit pass instead runs two jobs,
+  # see below; the later passes have few mutants, for which one incremental build beats two
+  # copies' first builds).
   --dir "$tree"
   --in-place
   --package ddwmr-core
@@ -155,8 +156,25 @@ done
 # The unit pass builds at opt-level 1: about three times faster to compile than the test
 # profile's 3, and the unit tests still take seconds. (Rust does not reorder float operations at
 # any level, so the results are the same bits.)
+# No debug information in any pass (a quarter off each build; a failing test's message is all
+# a pass needs).
+export CARGO_PROFILE_TEST_DEBUG=0
 status=0
-CARGO_PROFILE_TEST_OPT_LEVEL=1 cargo mutants "${common[@]}" --output "$out/unit" ${extra[@]+"${extra[@]}"} -- --lib \
+# It runs two mutants at a time, each in its own copy (cargo-mutants makes them under the system's
+# temporary directory; the first build in each compiles the dependencies): the builds of one
+# mutant leave a core idle part of the time, so two jobs test about 1.6 times as many mutants an
+# hour on two cores as one in place (measured 2026-12-23: 2.9 s against 4.7 s a mutant).
+# DDWMR_MUTANTS_JOBS=1 builds in place in the private copy instead, incrementally between runs.
+jobs=${DDWMR_MUTANTS_JOBS:-2}
+unit=("${common[@]}")
+if [ "$jobs" -gt 1 ]; then
+  unit=()
+  for a in "${common[@]}"; do
+    [ "$a" = --in-place ] || unit+=("$a")
+  done
+  unit+=(--jobs "$jobs")
+fi
+CARGO_PROFILE_TEST_OPT_LEVEL=1 cargo mutants "${unit[@]}" --output "$out/unit" ${extra[@]+"${extra[@]}"} -- --lib \
   || status=$?
 if [ "$list_only" -eq 1 ]; then
   exit "$status"

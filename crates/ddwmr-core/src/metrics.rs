@@ -254,6 +254,72 @@ mod tests {
     }
 
     #[test]
+    fn hand_made_records_with_signed_errors_and_a_half_second_window() {
+        // Errors whose sign matters (a sum in place of a difference gives other values), a
+        // window of 0.5 s (so /duration is not ×duration) and records pushed through
+        // push_record (every field Sample takes from a Record, and nothing else).
+        let r =
+            |t: f64, phi: f64, w: [f64; 2], wr: [f64; 2], v: [f64; 2], vr: [f64; 2], u: [f64; 2]| Record {
+                tick: 7,
+                t,
+                pose: Pose::new(0.5, 0.25, phi),
+                pose_ref: Pose::new(0.5, 0.0, 0.3),
+                e: [9.0; 3],
+                omega: w,
+                omega_ref: wr,
+                v,
+                v_ref: vr,
+                i: [9.0; 2],
+                ia: [9.0; 2],
+                low: [9.0; 2],
+                u,
+                ..Record::default()
+            };
+        let recs = [
+            r(2.0, 0.1, [3.0, 1.0], [1.0, 2.0], [5.0, 2.0], [4.0, 1.0], [1.0, 0.0]),
+            r(2.5, 0.2, [2.0, 2.0], [1.0, 4.0], [6.0, 1.0], [4.0, 2.0], [0.0, 0.0]),
+        ];
+        let s = Sample::from(&recs[0]);
+        assert_eq!(
+            s,
+            Sample {
+                t: 2.0,
+                pose: Pose::new(0.5, 0.25, 0.1),
+                pose_ref: Pose::new(0.5, 0.0, 0.3),
+                omega: [3.0, 1.0],
+                omega_ref: [1.0, 2.0],
+                v: [5.0, 2.0],
+                v_ref: [4.0, 1.0],
+                u: [1.0, 0.0],
+            }
+        );
+        let mut acc = MetricsAccumulator::new(2.0);
+        for rec in &recs {
+            acc.push_record(rec);
+        }
+        let m = acc.finish();
+        assert_eq!(m.samples, 2);
+        assert_eq!((m.pos_err_rms, m.pos_err_max, m.pos_err_end), (0.25, 0.25, 0.25));
+        // φ* − φ = 0.2 and 0.1 (φ* + φ would be 0.4 and 0.5).
+        assert!((m.heading_err_max - 0.2).abs() < 1e-15, "{}", m.heading_err_max);
+        // ω − ω*: (2, −1) then (1, −2): RMS √2.5 on both wheels.
+        // v − ϑ: (1, 1) then (2, −1): RMS √2.5 and 1.
+        let rms = 2.5f64.sqrt();
+        assert_eq!((m.omega_err_rms, m.v_err_rms), ([rms, rms], [rms, 1.0]));
+        // One transition on the right over 0.5 s: 1 Hz; none on the left.
+        assert_eq!(m.switch_freq, [1.0, 0.0]);
+    }
+
+    #[test]
+    fn a_window_of_one_sample_has_no_switching_frequency() {
+        // Zero duration: 0 Hz, not 0/0.
+        let mut acc = MetricsAccumulator::new(0.0);
+        acc.push(&Sample { t: 1.0, u: [1.0, 0.0], ..Sample::default() });
+        let m = acc.finish();
+        assert_eq!((m.samples, m.switch_freq), (1, [0.0, 0.0]));
+    }
+
+    #[test]
     fn empty_window_is_nan_not_perfect() {
         let mut acc = MetricsAccumulator::new(2.0);
         let m = acc.finish();

@@ -1,0 +1,86 @@
+//! The plant's load-scale reservations (found by mutation testing, docs/mutants.md): a reserved
+//! scale switches to tables equal to the ones a fresh computation makes, reserving is
+//! idempotent and ignores scales it cannot use, and a load factor is the same physics as a
+//! converter built with the scaled resistance. For the ideal and the diode power stage.
+
+use ddwmr_core::plant::{Plant, PowerStage};
+use ddwmr_core::{Params, PlantModel, Pose};
+
+const RATE: f64 = 50_000.0;
+
+fn stages() -> [(&'static str, PowerStage); 2] {
+    [("ideal", PowerStage::ideal()), ("prototype", PowerStage::prototype())]
+}
+
+fn plant(stage: PowerStage, params: Params, reserved: &[f64]) -> Plant {
+    let mut p = Plant::with_power_stage(PlantModel::Coupled, params, stage, RATE, Pose::default()).unwrap();
+    for &s in reserved {
+        p.reserve_load_scale(s);
+    }
+    p.validate_reserved().unwrap();
+    p
+}
+
+/// Steps `p` with a fixed switch pattern (both converters, different duty) and returns every
+/// state; the load factor `r` is set on both wheels after a tenth of the steps.
+fn drive(p: &mut Plant, r: f64, steps: u32) -> Vec<[f64; 10]> {
+    (0..steps)
+        .map(|k| {
+            if k == steps / 10 {
+                p.set_scales([r; 2], [1.0; 2]);
+            }
+            p.step([f64::from(u8::from(k % 5 < 3)), f64::from(u8::from(k % 7 < 2))]);
+            let s = p.state();
+            [s.i[0], s.i[1], s.v[0], s.v[1], s.ia[0], s.ia[1], s.omega[0], s.omega[1], s.pose.x, s.pose.phi]
+        })
+        .collect()
+}
+
+#[test]
+fn reserving_a_scale_again_or_an_unusable_one_changes_nothing() {
+    for (name, stage) in stages() {
+        let once = plant(stage, Params::default(), &[0.5, 2.0]);
+        // The same scale nine times (more than there are slots) and then another: the other one
+        // still gets a slot.
+        let mut again = [0.5; 10];
+        again[9] = 2.0;
+        assert_eq!(plant(stage, Params::default(), &again), once, "{name}: reserving 0.5 again");
+        let fresh = plant(stage, Params::default(), &[]);
+        for bad in [0.0, -0.5, f64::NAN, f64::INFINITY] {
+            assert_eq!(plant(stage, Params::default(), &[bad]), fresh, "{name}: reserving {bad}");
+        }
+    }
+}
+
+#[test]
+fn a_reserved_scale_steps_as_a_freshly_computed_one() {
+    // The second scale of each pair has a lower resistance, so faster dynamics and more
+    // squarings: reserved after the first, it raises the count, and the first one's tables must
+    // be recomputed with it to equal the ones a plant that never reserved the first makes when
+    // the load changes.
+    for (name, stage) in stages() {
+        for (r, other) in [(2.0, 0.02), (0.02, 0.01)] {
+            let a = drive(&mut plant(stage, Params::default(), &[r, other]), r, 3_000);
+            let b = drive(&mut plant(stage, Params::default(), &[other]), r, 3_000);
+            assert_eq!(a, b, "{name}: load factor {r}");
+            let nominal = drive(&mut plant(stage, Params::default(), &[r, other]), 1.0, 3_000);
+            assert_ne!(a[2_999], nominal[2_999], "{name}: load factor {r} had no effect");
+        }
+    }
+}
+
+#[test]
+fn a_load_factor_is_a_converter_with_the_scaled_resistance() {
+    // R·0.5 is exact in binary, so both plants build their tables from the same numbers and
+    // must step identically; with different wheels (the paper's) so a swapped wheel shows.
+    for (name, stage) in stages() {
+        let mut scaled_params = Params::default();
+        for b in &mut scaled_params.buck {
+            b.r *= 0.5;
+        }
+        let mut by_factor = plant(stage, Params::default(), &[0.5]);
+        by_factor.set_scales([0.5; 2], [1.0; 2]);
+        let mut by_value = plant(stage, scaled_params, &[]);
+        assert_eq!(drive(&mut by_factor, 0.5, 2_000), drive(&mut by_value, 1.0, 2_000), "{name}");
+    }
+}
