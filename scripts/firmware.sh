@@ -103,6 +103,18 @@ qemu() { # name machine cpu elf [semihosting args...]
   echo $((SECONDS - t0)) >"target/report/$name.secs"
 }
 
+# A check that fails below exits at once: the QEMU runs still going are stopped with it (each
+# job is a subshell running timeout, which passes the signal on to QEMU), not left to their
+# timeout.
+stop_runs() {
+  local p
+  for p in $(jobs -p); do
+    pkill -TERM -P "$p" 2>/dev/null || true
+    kill "$p" 2>/dev/null || true
+  done
+}
+trap stop_runs EXIT
+
 # The three cores at once (QEMU runs one core per process), the M4F and M33 in both precisions;
 # the link proof meanwhile.
 qemu m4f mps2-an386 cortex-m4 "$elf_m4f" "ticks=$fw_ticks" &
