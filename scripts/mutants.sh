@@ -174,12 +174,35 @@ if [ "$jobs" -gt 1 ]; then
   done
   unit+=(--jobs "$jobs")
 fi
-CARGO_PROFILE_TEST_OPT_LEVEL=1 cargo mutants "${unit[@]}" --output "$out/unit" ${extra[@]+"${extra[@]}"} -- --lib \
-  || status=$?
+# DDWMR_MUTANTS_RESUME=1 keeps a finished unit pass of the same files (same output directory) and
+# goes on with the later passes: for a run stopped after the long first pass.
+if [ "${DDWMR_MUTANTS_RESUME:-0}" = 1 ] && [ -f "$out/unit/mutants.out/outcomes.json" ] \
+  && [ "$list_only" -eq 0 ]; then
+  echo "scripts/mutants.sh: resuming after the unit pass in $out/unit"
+  status=0
+  [ "$(cat "$out/unit/mutants.out/missed.txt" "$out/unit/mutants.out/timeout.txt" 2>/dev/null | wc -l)" -gt 0 ] && status=2
+else
+  CARGO_PROFILE_TEST_OPT_LEVEL=1 cargo mutants "${unit[@]}" --output "$out/unit" ${extra[@]+"${extra[@]}"} -- --lib \
+    || status=$?
+fi
 if [ "$list_only" -eq 1 ]; then
   exit "$status"
 fi
 summary unit
+
+# What a pass leaves for the next: its missed and timed-out mutants among those it was given.
+# (cargo-mutants 27.1 applies neither --re nor --exclude-re to the mutants that delete a field
+# from a struct expression with `..base`: every later pass runs those again whatever it is given,
+# so its lists are cut down to what it was given.)
+survivors() { # pass given-list-or-empty
+  local o="$out/$1/mutants.out"
+  cat "$o/missed.txt" "$o/timeout.txt" 2>/dev/null | sort -u >"$o/survivors.txt"
+  if [ -n "$2" ]; then
+    sort -u "$2" | comm -12 - "$o/survivors.txt" >"$o/survivors.tmp"
+    mv "$o/survivors.tmp" "$o/survivors.txt"
+  fi
+}
+survivors unit ""
 
 previous=unit
 for pass in physics all; do
@@ -188,20 +211,38 @@ for pass in physics all; do
   if [ "$status" -ne 2 ] && [ "$status" -ne 3 ]; then
     break
   fi
+  given="$out/$previous/mutants.out/survivors.txt"
+  n_given=$(count "$given")
+  if [ "$n_given" -eq 0 ]; then
+    break
+  fi
   # The survivors by their exact names (file:line:col: description), regex-escaped and anchored.
   select=()
   while IFS= read -r name; do
     select+=(--re "^$(printf '%s' "$name" | sed 's/[][\\.*+?(){}|^$]/\\&/g')\$")
-  done < <(cat "$out/$previous/mutants.out/missed.txt" "$out/$previous/mutants.out/timeout.txt" 2>/dev/null)
+  done <"$given"
   if [ "$pass" = physics ]; then
     tests=("${physics[@]}")
   else
     tests=(--lib --tests)
   fi
+  # Many survivors: two jobs, as in the unit pass (each copy's first build at opt-level 3 costs
+  # a few minutes, which a few dozen mutants repay); few: one, in place and incremental.
+  args=("${common[@]}")
+  if [ "$jobs" -gt 1 ] && [ "$n_given" -ge 40 ]; then
+    args=("${unit[@]}")
+  fi
+  cp "$given" "$out/given-$pass.txt"
   status=0
-  cargo mutants "${common[@]}" --output "$out/$pass" "${select[@]}" ${rest[@]+"${rest[@]}"} -- "${tests[@]}" \
+  cargo mutants "${args[@]}" --output "$out/$pass" "${select[@]}" ${rest[@]+"${rest[@]}"} -- "${tests[@]}" \
     || status=$?
+  survivors "$pass" "$out/given-$pass.txt"
   summary "$pass"
+  echo "scripts/mutants.sh: $pass pass: $(count "$out/$pass/mutants.out/survivors.txt") of the $n_given given survive"
   previous=$pass
 done
+# Nothing left of what the passes were given: done, whatever the extra mutants above did.
+if { [ "$status" -eq 2 ] || [ "$status" -eq 3 ]; } && [ "$(count "$out/$previous/mutants.out/survivors.txt")" -eq 0 ]; then
+  status=0
+fi
 exit "$status"

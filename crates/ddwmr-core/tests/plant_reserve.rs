@@ -22,12 +22,13 @@ fn plant(stage: PowerStage, params: Params, reserved: &[f64]) -> Plant {
 }
 
 /// Steps `p` with a fixed switch pattern (both converters, different duty) and returns every
-/// state; the load factor `r` is set on both wheels after a tenth of the steps.
+/// state; the load factor `r` is set on both wheels after a tenth of the steps (the supply
+/// factors kept).
 fn drive(p: &mut Plant, r: f64, steps: u32) -> Vec<[f64; 10]> {
     (0..steps)
         .map(|k| {
             if k == steps / 10 {
-                p.set_scales([r; 2], [1.0; 2]);
+                p.set_scales([r; 2], p.scales().1);
             }
             p.step([f64::from(u8::from(k % 5 < 3)), f64::from(u8::from(k % 7 < 2))]);
             let s = p.state();
@@ -82,5 +83,40 @@ fn a_load_factor_is_a_converter_with_the_scaled_resistance() {
         by_factor.set_scales([0.5; 2], [1.0; 2]);
         let mut by_value = plant(stage, scaled_params, &[]);
         assert_eq!(drive(&mut by_factor, 0.5, 2_000), drive(&mut by_value, 1.0, 2_000), "{name}");
+    }
+}
+
+#[test]
+fn set_scales_ignores_unusable_load_factors_and_loses_the_supply_on_bad_ones() {
+    for (name, stage) in stages() {
+        let mut p = plant(stage, Params::default(), &[]);
+        let untouched = p;
+        // Load factors that are not finite and > 0 leave R as it was; supply factors that are
+        // not finite and ≥ 0 mean the supply is lost (factor 0).
+        for (r, e) in [([0.0, -0.5], [-2.0, f64::NAN]), ([f64::NAN, f64::INFINITY], [f64::INFINITY, -0.5])] {
+            p.set_scales(r, e);
+            assert_eq!(p.scales(), ([1.0; 2], [0.0; 2]), "{name}: {r:?} {e:?}");
+        }
+        // With the supply lost, closing the switches drives no current: the plant stays at rest.
+        p.step([1.0, 1.0]);
+        assert_eq!(p.state(), untouched.state(), "{name}: a lost supply still drove the converters");
+        // A valid factor is taken as given, per wheel; the supply's is the applied E's.
+        p.set_scales([1.0, 1.0], [0.5, 0.25]);
+        assert_eq!(p.scales(), ([1.0; 2], [0.5, 0.25]), "{name}");
+        let mut half = plant(stage, Params::default(), &[]);
+        let mut by_value = Params::default();
+        by_value.buck[0].e *= 0.5;
+        by_value.buck[1].e *= 0.25;
+        let mut scaled = plant(stage, by_value, &[]);
+        half.set_scales([1.0; 2], [0.5, 0.25]);
+        // E enters the tables (Γ) when it is a parameter and the input when it is a factor:
+        // equal to rounding.
+        let (a, b) = (drive(&mut half, 1.0, 500), drive(&mut scaled, 1.0, 500));
+        let worst = a
+            .iter()
+            .zip(&b)
+            .flat_map(|(x, y)| x.iter().zip(y))
+            .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs() / y.abs().max(1e-3)));
+        assert!(worst < 1e-12, "{name}: E·factor differs from the scaled E by {worst:e}");
     }
 }
