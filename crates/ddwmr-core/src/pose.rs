@@ -326,6 +326,21 @@ mod tests {
     }
 
     #[test]
+    fn small_angle_series_are_libm_to_an_ulp() {
+        // Up to SMALL_ANGLE, where the h⁴ term of cos (4·10⁻¹⁴) is hundreds of ulps: each
+        // coefficient matters there (the small rotations below, 10⁻⁵ rad, do not see it).
+        for k in 1..=2_000 {
+            for h in [f64::from(k) * (SMALL_ANGLE / 2_000.0), -f64::from(k) * (SMALL_ANGLE / 2_000.0)] {
+                let h = if h.abs() >= SMALL_ANGLE { h * 0.999_999 } else { h };
+                let (s, c): (f64, f64) = small_sin_cos(h);
+                let (ls, lc) = crate::math::sin_cos(h);
+                assert!((c - lc).abs() <= 1.2e-16, "cos {h:e}: {c:e} against {lc:e}");
+                assert!((s - ls).abs() <= 2.0 * f64::EPSILON * h.abs(), "sin {h:e}: {s:e} against {ls:e}");
+            }
+        }
+    }
+
+    #[test]
     fn small_rotations_track_libm() {
         // 10⁶ rotations by 10⁻⁵ rad (and a few large ones) stay on sin/cos of the summed angle.
         // The reference angle is summed with Kahan compensation: a plain sum's own rounding
