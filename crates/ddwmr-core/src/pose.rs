@@ -379,6 +379,44 @@ mod tests {
     }
 
     #[test]
+    fn large_turns_and_rotations_are_libm_s() {
+        // At and beyond SMALL_ANGLE the series would be off (h⁷/5040 at h = 0.5 is 1.5·10⁻⁶):
+        // these take libm of the target angle.
+        for (phi0, h) in [(0.3, 0.5), (-2.0, -0.9), (1.0, 0.002)] {
+            let t = Trig::of(phi0).rotated(h, phi0 + h);
+            let exact = Trig::of(phi0 + h);
+            assert!(
+                (t.sin - exact.sin).abs() < 1e-15 && (t.cos - exact.cos).abs() < 1e-15,
+                "{phi0} + {h}: {t:?}"
+            );
+            for ds in [0.3, -0.1] {
+                let mut plain = Pose::new(1.0, 2.0, phi0);
+                let mut tracked = TrackedPose::new(plain);
+                plain.advance_arc(ds, 2.0 * h);
+                tracked.advance_arc(ds, 2.0 * h);
+                let (p, q) = (plain, tracked.pose);
+                assert!(
+                    (p.x - q.x).abs() < 1e-15 && (p.y - q.y).abs() < 1e-15 && p.phi == q.phi,
+                    "{p:?} {q:?}"
+                );
+                let end = Trig::of(p.phi);
+                assert!(
+                    (tracked.trig.sin - end.sin).abs() < 1e-15 && (tracked.trig.cos - end.cos).abs() < 1e-15
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn trig_cast_rounds_each_value() {
+        let t = Trig::of(0.3_f64);
+        let c: Trig<f32> = t.cast();
+        assert_eq!((c.sin, c.cos), (t.sin as f32, t.cos as f32));
+        let back: Trig<f64> = c.cast();
+        assert_eq!((back.sin, back.cos), (f64::from(c.sin), f64::from(c.cos)));
+    }
+
+    #[test]
     fn tracked_pose_matches_plain_pose() {
         let mut a = Pose::new(0.1, 0.2, 0.3);
         let mut b = TrackedPose::new(a);
