@@ -272,6 +272,13 @@ mod tests {
     use super::*;
 
     #[test]
+    fn ref_sample_cast_rounds_each_value() {
+        let r = RefSample { v: 0.1, w: -0.7, v_dot: 1.0 / 3.0, w_dot: 2e-9 };
+        let c: RefSample<f32> = r.cast();
+        assert_eq!((c.v, c.w, c.v_dot, c.w_dot), (0.1f32, -0.7f32, (1.0f64 / 3.0) as f32, 2e-9f32));
+    }
+
+    #[test]
     fn psi_hand_values() {
         assert_eq!(psi(0.0f64), (0.0, 0.0));
         assert_eq!(psi(1.0f64), (1.0, 0.0));
