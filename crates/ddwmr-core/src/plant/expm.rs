@@ -112,5 +112,8 @@ mod tests {
         }
         assert_eq!(squarings_for(f64::NAN), 0);
         assert_eq!(squarings_for(f64::INFINITY), MAX_SQUARINGS);
+        // Hand values: ½ itself needs no squaring; 0.75 one (0.375); 3 three (0.375; two give
+        // 0.75).
+        assert_eq!([0.5, 0.75, 3.0].map(squarings_for), [0, 1, 3]);
     }
 }
