@@ -134,11 +134,19 @@ summary() {
 
 # Every integration test of the core but these: the golden record hashes, and the runtime's
 # (executor, pacing, watchdog, allocation), which check no physics and cost the most to build.
+# The physics tests run in two passes, the quick ones first (under a second each), then the
+# closed-loop ones that simulate whole scenarios, on what the quick ones let through.
 not_physics=" golden runtime control_task alloc_free "
+slow=" closed_loop scenario_events sensors "
+quick=()
 physics=()
 for t in crates/ddwmr-core/tests/*.rs; do
   t=$(basename "$t" .rs)
-  case "$not_physics" in *" $t "*) ;; *) physics+=(--test "$t") ;; esac
+  case "$not_physics" in *" $t "*) continue ;; esac
+  case "$slow" in
+    *" $t "*) physics+=(--test "$t") ;;
+    *) quick+=(--test "$t") ;;
+  esac
 done
 
 # The shard option is given to the first pass only: the later ones select its survivors by name.
@@ -205,7 +213,7 @@ survivors() { # pass given-list-or-empty
 survivors unit ""
 
 previous=unit
-for pass in physics all; do
+for pass in quick physics all; do
   rm -rf "${out:?}/$pass"
   # cargo-mutants exit codes: 0 nothing missed, 2 some missed, 3 some timed out, others errors.
   if [ "$status" -ne 2 ] && [ "$status" -ne 3 ]; then
@@ -221,11 +229,11 @@ for pass in physics all; do
   while IFS= read -r name; do
     select+=(--re "^$(printf '%s' "$name" | sed 's/[][\\.*+?(){}|^$]/\\&/g')\$")
   done <"$given"
-  if [ "$pass" = physics ]; then
-    tests=("${physics[@]}")
-  else
-    tests=(--lib --tests)
-  fi
+  case "$pass" in
+    quick) tests=("${quick[@]}") ;;
+    physics) tests=("${physics[@]}") ;;
+    *) tests=(--lib --tests) ;;
+  esac
   # Many survivors: two jobs, as in the unit pass (each copy's first build at opt-level 3 costs
   # a few minutes, which a few dozen mutants repay); few: one, in place and incremental.
   args=("${common[@]}")
