@@ -120,3 +120,45 @@ fn set_scales_ignores_unusable_load_factors_and_loses_the_supply_on_bad_ones() {
         assert!(worst < 1e-12, "{name}: E·factor differs from the scaled E by {worst:e}");
     }
 }
+
+#[test]
+fn load_and_supply_checks_name_the_wheel_they_check() {
+    use ddwmr_core::Reason;
+    // The left converter's load is 1000 times lower: for the ideal converter some factor is
+    // too small for the left wheel's tables and still fine for the right's.
+    let mut params = Params::default();
+    params.buck[1].r = params.buck[0].r / 1000.0;
+    for (name, stage) in stages() {
+        let p = plant(stage, params, &[]);
+        for j in 0..2 {
+            let e = p.check_load_scale(j, -0.5).unwrap_err();
+            assert_eq!((e.param, e.index, e.reason), ("R", Some(j), Reason::NotPositive), "{name}");
+            let e = p.check_supply_scale(j, -0.5).unwrap_err();
+            assert_eq!((e.param, e.index, e.reason), ("E", Some(j), Reason::Negative), "{name}");
+            let e = p.check_supply_scale(j, 1e308).unwrap_err();
+            assert_eq!((e.param, e.index, e.value), ("E", Some(j), 1e308), "{name}: E·factor overflows");
+            assert!(p.check_supply_scale(j, 0.0).is_ok() && p.check_supply_scale(j, 2.0).is_ok());
+        }
+        // A supply factor that overflows the left supply only (E = 10³⁰⁰ V there).
+        let mut huge = params;
+        huge.buck[1].e = 1e300;
+        let q = plant(stage, huge, &[]);
+        assert!(q.check_supply_scale(0, 1e10).is_ok(), "{name}");
+        let e = q.check_supply_scale(1, 1e10).unwrap_err();
+        assert_eq!((e.param, e.index, e.value), ("E", Some(1), 1e10), "{name}");
+        if name != "ideal" {
+            // The prototype's switch and inductor resistances keep every load discretisable.
+            continue;
+        }
+        let split = (1..4_000)
+            .map(|k| 2f64.powf(-f64::from(k) / 4.0))
+            .find(|&s| p.check_load_scale(0, s).is_ok() && p.check_load_scale(1, s).is_err())
+            .unwrap_or_else(|| panic!("{name}: no factor between the two wheels' limits"));
+        let e = p.check_load_scale(1, split).unwrap_err();
+        assert_eq!(
+            (e.param, e.index, e.value, e.reason),
+            ("R", Some(1), split, Reason::NotDiscretisable),
+            "{name}"
+        );
+    }
+}
