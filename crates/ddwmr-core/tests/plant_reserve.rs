@@ -3,13 +3,17 @@
 //! idempotent and ignores scales it cannot use, and a load factor is the same physics as a
 //! converter built with the scaled resistance. For the ideal and the diode power stage.
 
-use ddwmr_core::plant::{Plant, PowerStage};
+use ddwmr_core::plant::{Plant, PowerStage, Rectifier};
 use ddwmr_core::{Params, PlantModel, Pose};
 
 const RATE: f64 = 50_000.0;
 
-fn stages() -> [(&'static str, PowerStage); 2] {
-    [("ideal", PowerStage::ideal()), ("prototype", PowerStage::prototype())]
+fn stages() -> [(&'static str, PowerStage); 3] {
+    [
+        ("ideal", PowerStage::ideal()),
+        ("prototype", PowerStage::prototype()),
+        ("synchronous", PowerStage { rectifier: Rectifier::Synchronous, ..PowerStage::prototype() }),
+    ]
 }
 
 fn plant(stage: PowerStage, params: Params, reserved: &[f64]) -> Plant {
@@ -160,5 +164,29 @@ fn load_and_supply_checks_name_the_wheel_they_check() {
             ("R", Some(1), split, Reason::NotDiscretisable),
             "{name}"
         );
+    }
+}
+
+#[test]
+fn accessors_return_the_configuration_and_reset_returns_to_rest() {
+    for (name, stage) in stages() {
+        for model in [PlantModel::Coupled, PlantModel::Design] {
+            let mut params = Params::default();
+            params.buck[1].l *= 1.5;
+            let start = Pose::new(0.5, -0.25, 0.3);
+            let fresh = Plant::with_power_stage(model, params, stage, 40_000.0, start).unwrap();
+            let mut p = fresh;
+            assert_eq!(
+                (p.model(), *p.params(), *p.power_stage(), p.dt()),
+                (model, params, stage, 1.0 / 40_000.0)
+            );
+            p.set_scales([1.0; 2], [0.5, 1.0]);
+            for k in 0..500u32 {
+                p.step([f64::from(u8::from(k % 3 == 0)), 1.0]);
+            }
+            assert_ne!(p.state(), fresh.state(), "{name} {model:?}");
+            p.reset(start);
+            assert_eq!(p, fresh, "{name} {model:?}: reset is the plant as built");
+        }
     }
 }
