@@ -27,7 +27,7 @@ fn wheel_states(stage: PowerStage, params: Params, r_scale: f64, e_scale: f64) -
 #[test]
 fn each_wheel_follows_its_own_parameters_only() {
     let paper = Params::default();
-    let [right, left] = paper.buck;
+    let right = paper.buck[0];
     let [motor_r, motor_l] = paper.motor;
     // Two converters and motors that differ in every value.
     let other_buck =
