@@ -47,6 +47,14 @@ fn the_plant_is_discretisable_or_the_value_to_blame_is_named() {
     let mut p = Params::default();
     p.buck[1].c = 1e-308;
     assert_eq!(plant(p, 50_000.0, Pose::default()).unwrap_err().param, "buck_l.C");
+    // A motor value, on either wheel (the names are per wheel).
+    for (j, name) in [(0, "motor_r.La"), (1, "motor_l.La")] {
+        let mut p = Params::default();
+        let m = p.motor[j];
+        p.motor[j] = ddwmr_core::Motor::new(m.tau, m.k, m.ke, m.km, m.ra, 1e-300).unwrap();
+        let e = plant(p, 50_000.0, Pose::default()).unwrap_err();
+        assert_eq!((e.param, e.value, e.reason), (name, 1e-300, Reason::NotDiscretisable));
+    }
     // Nothing but the rate to blame: a tick of 1e300 s.
     let e = plant(Params::default(), 1e-300, Pose::default()).unwrap_err();
     assert_eq!((e.param, e.reason), ("rate_hz", Reason::NotDiscretisable));
