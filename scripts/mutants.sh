@@ -149,14 +149,15 @@ for t in crates/ddwmr-core/tests/*.rs; do
   esac
 done
 
-# The shard option is given to the first pass only: the later ones select its survivors by name.
+# The shard and the name filters are given to the first pass only: the later ones select its
+# survivors by name (a filter given again would bring back what an earlier pass caught).
 rest=()
 skip=0
 for a in ${extra[@]+"${extra[@]}"}; do
   if [ "$skip" -eq 1 ]; then skip=0; continue; fi
   case "$a" in
-    --shard) skip=1 ;;
-    --shard=*) ;;
+    --shard | --re | -F | --exclude-re | -E) skip=1 ;;
+    --shard=* | --re=* | --exclude-re=*) ;;
     *) rest+=("$a") ;;
   esac
 done
