@@ -272,6 +272,27 @@ mod tests {
     use super::*;
 
     #[test]
+    fn every_segment_must_last_a_tick() {
+        let t = |d: f64| {
+            Trajectory::new(&[
+                Segment::new(0.0, 1.0, 0.0, 0.1, 0.0, 0.0),
+                Segment::new(1.0, 1.0 + d, 0.1, 0.1, 0.0, 0.0),
+            ])
+            .unwrap()
+        };
+        let dt = 0.25;
+        // Exactly one tick is enough; less is not, and the error names the segment and its
+        // duration.
+        assert_eq!(t(0.25).check_tick(dt), Ok(()));
+        assert_eq!(t(0.5).check_tick(dt), Ok(()));
+        let e = t(0.125).check_tick(dt).unwrap_err();
+        assert_eq!(
+            (e.param, e.index, e.value, e.reason),
+            ("trajectory.segment.duration", Some(1), 0.125, Reason::ShorterThanTick)
+        );
+    }
+
+    #[test]
     fn ref_sample_cast_rounds_each_value() {
         let r = RefSample { v: 0.1, w: -0.7, v_dot: 1.0 / 3.0, w_dot: 2e-9 };
         let c: RefSample<f32> = r.cast();

@@ -100,3 +100,22 @@ fn controllers_and_simulations_start_from_these_defaults() {
         assert_eq!(s.plant, PlantModel::Coupled);
     }
 }
+
+#[test]
+fn the_trajectory_is_table_1() {
+    use ddwmr_core::trajectory::Trajectory;
+    // Table 1: (t_i, t_f, v_i, v_f, ω_i, ω_f) of each segment, s, m/s and rad/s.
+    let table = [
+        (0.0, 1.0, 0.0, 0.5, 0.0, 0.0),
+        (1.0, 2.0, 0.5, 0.5, 0.0, 0.0),
+        (2.0, 3.0, 0.5, 0.3, 0.0, 0.9),
+        (3.0, 6.5, 0.3, 0.3, 0.9, 0.9),
+        (6.5, 9.0, 0.3, 0.3, 0.9, -0.9),
+        (9.0, 12.5, 0.3, 0.3, -0.9, -0.9),
+        (12.5, 15.8, 0.3, 0.3, -0.9, 0.0),
+        (15.8, 16.8, 0.3, 0.0, 0.0, 0.0),
+    ];
+    let segs: Vec<_> =
+        Trajectory::paper().segments().iter().map(|s| (s.t0, s.t1, s.v0, s.v1, s.w0, s.w1)).collect();
+    assert_eq!(segs, table);
+}
