@@ -12,24 +12,30 @@
 #
 # The mutants are built and tested in a private copy of the working tree (uncommitted changes
 # included), target/mutants/tree, kept between runs so that each build is incremental; the tree
-# itself is never modified. Three passes, each on what the one before did not catch, each with
+# itself is never modified. Four passes, each on what the one before did not catch, each with
 # its own output directory (under target/mutants, ignored by git; DDWMR_MUTANTS_OUT puts it
 # elsewhere; a --shard k/n run gets its own, `…/shard-k-of-n`):
 #   unit/mutants.out     the core's unit tests (`--lib`): a build of one test binary, so cheap;
-#   physics/mutants.out  the integration tests that check values (hand values, independent
-#                        references, closed-loop bounds, events): every file in
-#                        crates/ddwmr-core/tests but the golden record hashes and the runtime's
-#                        tests. A hash catches any change of the results, so a mutant only it
+#   quick/mutants.out    the integration tests that check values and take under a second each
+#                        (hand values, independent references, the plant against RK4, events'
+#                        plumbing, validation): every file in crates/ddwmr-core/tests but the
+#                        closed-loop ones below, the golden record hashes and the runtime's tests;
+#   physics/mutants.out  the closed-loop tests (closed_loop, scenario_events, sensors). A hash
+#                        catches any change of the results, so a mutant that only the last pass
 #                        catches is one the physics tests would let through;
 #   all/mutants.out      every test of the crate (`cargo test -p ddwmr-core --lib --tests`).
 #                        What this pass misses, the whole suite misses; what it catches was
 #                        caught only by the hashes or the runtime tests.
-# Each holds caught.txt, missed.txt, timeout.txt, unviable.txt (one mutant a line) and
-# outcomes.json; the script prints the counts of each pass.
+# Each holds caught.txt, missed.txt, timeout.txt, unviable.txt (one mutant a line),
+# survivors.txt (what goes on) and outcomes.json; the script prints the counts of each pass.
+# DDWMR_MUTANTS_JOBS (default 2) sets the jobs of the unit pass and of a later pass given 40 or
+# more mutants; DDWMR_MUTANTS_RESUME=1 keeps a finished unit pass.
 #
 # Cost: an incremental build of the core and the pass's test binaries per mutant (the `test`
 # profile: opt-level 3, incremental; 1 for the unit pass) plus the tests; doc tests are not run.
-# On two idle cores: 2.9 s a mutant in the unit pass (two jobs), about 10 s in the others. --shard k/n splits a run across machines or sessions.
+# On two cores (2026-12-23): about 4 s a mutant in the unit pass (two jobs), 6–10 s in the quick
+# pass and 15–25 s in the closed-loop one; the whole set is about three hours (docs/mutants.md).
+# --shard k/n splits a run across machines or sessions.
 #
 # Install once: cargo install cargo-mutants --locked --version '^27'
 set -euo pipefail
