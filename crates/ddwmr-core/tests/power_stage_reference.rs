@@ -372,6 +372,8 @@ fn diode_and_parasitic_stages_match_an_independent_integration() {
     let mut dips_back = 0;
     // Event polynomials the plant classified on its grid (grazes; their results are checked too).
     let mut degenerate = 0;
+    // Switch-off ticks without an event, and how many of them the plant located all the same.
+    let (mut quiet, mut needless) = (0u64, 0u64);
     for case in 0..2000 {
         let model = if rng.pick(5) == 0 { PlantModel::Design } else { PlantModel::Coupled };
         let rate = [50_000.0, 50_000.0, 20_000.0, 10_000.0][rng.pick(4)];
@@ -394,6 +396,10 @@ fn diode_and_parasitic_stages_match_an_independent_integration() {
         let mut peak = [FLOOR; 2];
         let mut trace = Vec::with_capacity(TICKS);
         let mut events = [Events::default(); 2];
+        // Per wheel: ticks the plant must locate (a PWM pulse, or switch off with an event) and
+        // switch-off ticks without an event (which its no-event bound should mostly certify).
+        let mut must_locate = [0u64; 2];
+        let mut off_quiet = [0u64; 2];
         for _ in 0..TICKS {
             let u = [0, 1].map(|_| match rng.pick(10) {
                 0..=4 => 0.0,
@@ -409,6 +415,9 @@ fn diode_and_parasitic_stages_match_an_independent_integration() {
                 let (next, ev) = reference_tick(&w[j], &st, &y[j], u[j]);
                 events[j].blocking += ev.blocking;
                 events[j].unblocking += ev.unblocking;
+                let evented = ev != Events::default();
+                must_locate[j] += u64::from((u[j] > 0.0 && u[j] < 1.0) || (u[j] == 0.0 && evented));
+                off_quiet[j] += u64::from(u[j] == 0.0 && !evented);
                 // A blocking and an unblocking in one tick that ends conducting the same way.
                 if ev.blocking > 0
                     && ev.unblocking > 0
@@ -449,6 +458,14 @@ fn diode_and_parasitic_stages_match_an_independent_integration() {
                     (events[j].blocking, events[j].unblocking),
                     "case {case} wheel {j}: the plant's diode events differ from the reference's"
                 );
+                assert!(
+                    w.located >= must_locate[j],
+                    "case {case} wheel {j}: {} < {}",
+                    w.located,
+                    must_locate[j]
+                );
+                needless += w.located - must_locate[j];
+                quiet += off_quiet[j];
             }
         } else {
             assert_eq!(events, [Events::default(); 2]);
@@ -456,9 +473,12 @@ fn diode_and_parasitic_stages_match_an_independent_integration() {
         total.blocking += events[0].blocking + events[1].blocking;
         total.unblocking += events[0].unblocking + events[1].unblocking;
     }
-    println!("worst relative errors [i, v_C, i_a, ω, Δθ]: {:?}; {total:?}; {dips_back} dips back, {degenerate} degenerate", worst.map(|e| format!("{e:.1e}")));
+    println!("worst relative errors [i, v_C, i_a, ω, Δθ]: {:?}; {total:?}; {dips_back} dips back, {degenerate} degenerate, {needless} of {quiet} quiet ticks located", worst.map(|e| format!("{e:.1e}")));
     // The cases really cross the boundary, both ways and within single ticks, and reach the
     // plant's grid for grazing event functions (whose results the loop above checked too).
     assert!(total.blocking > 1000 && total.unblocking > 200, "{total:?}");
     assert!(dips_back > 40 && degenerate > 0, "{dips_back} {degenerate}");
+    // The no-event bound is what keeps the diode stage cheap: even these near-boundary cases
+    // are certified at least 85 % of the time they have no event (measured: 92 %).
+    assert!(needless * 100 <= quiet * 15, "{needless} of {quiet} quiet ticks located");
 }

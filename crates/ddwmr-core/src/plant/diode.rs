@@ -565,6 +565,24 @@ mod tests {
     }
 
     #[test]
+    fn balancing_by_hand() {
+        // [0 100; 1 0] in the first block: d = [10, 1] makes it [0 10; 10 0]. Row 2 has no
+        // off-diagonal entry (nothing to balance it against), nor has column 3.
+        let mut a = Matrix4::zeros();
+        a[(0, 1)] = 100.0;
+        a[(1, 0)] = 1.0;
+        a[(3, 2)] = 5.0;
+        let d = [10.0, 1.0, 1.0, 1.0];
+        assert_eq!(balance(&a), d);
+        assert_eq!(balanced_norm(&a, &d), 10.0);
+        assert_eq!(balanced_norm(&a, &[1.0; 4]), 100.0);
+        // The diagonal counts in the norm's column sums, not in the balancing.
+        a[(1, 1)] = -3.0;
+        assert_eq!(balance(&a), d);
+        assert_eq!(balanced_norm(&a, &d), 13.0);
+    }
+
+    #[test]
     fn affine_discretisation_of_a_scalar_system_by_hand() {
         // ẋ0 = −2x0 + 3·1 + 0.5·E, ẋ3 = x0: x0(h) = c + (x0 − c)e^{−2h} with c = (3 + 0.5E)/2.
         let mut a = Matrix4::zeros();
