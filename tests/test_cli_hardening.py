@@ -19,6 +19,7 @@ import ddwmr
 import ddwmr._ddwmr as compiled
 import numpy as np
 import pytest
+from children import default_sigint
 from ddwmr import report
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -221,7 +222,7 @@ def test_an_interrupted_reproduce_leaves_no_partial_outputs(tmp_path: Path) -> N
     out = tmp_path / "rep"
     proc = subprocess.Popen(
         [sys.executable, "-m", "ddwmr.cli", "reproduce", "--ensemble", "1", "--rate", "20000", "--out", str(out)],
-        stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True, env=_env(),
+        stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True, env=_env(), preexec_fn=default_sigint,
     )
     assert proc.stderr is not None
     for line in proc.stderr:  # the first figure is written (to its temporary name) by now
@@ -248,7 +249,7 @@ def test_ctrl_c_stops_a_long_run_with_bounded_memory() -> None:
         "sys.exit(main(['run', 'nominal', '--rate', '20000', '--seconds', '1e8']))\n"
     )
     proc = subprocess.Popen([sys.executable, "-c", code], stderr=subprocess.PIPE, stdout=subprocess.DEVNULL,
-                            text=True, env=_env())
+                            text=True, env=_env(), preexec_fn=default_sigint)
     assert proc.stderr is not None
     first = proc.stderr.readline()
     assert "2000000000000 steps" in first, first

@@ -11,6 +11,8 @@ import subprocess
 import sys
 import textwrap
 
+from children import default_sigint
+
 PRELUDE = """
 import os, signal, threading, time
 import numpy as np, ddwmr
@@ -22,7 +24,8 @@ def interrupt_after(seconds):
 
 def in_child(body: str) -> str:
     code = PRELUDE + textwrap.dedent(body)
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=False)
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=False,
+                          preexec_fn=default_sigint)
     assert proc.returncode == 0, proc.stderr[-3000:]
     return proc.stdout
 

@@ -21,6 +21,7 @@ import ddwmr
 import ddwmr._ddwmr as compiled
 import numpy as np
 import pytest
+from children import default_sigint
 from ddwmr import realtime
 
 RATE = 1000
@@ -312,12 +313,6 @@ def _env() -> dict[str, str]:
     return env
 
 
-def _default_sigint() -> None:
-    # A child of a shell running us in the background inherits SIGINT ignored, and Python
-    # then installs no handler of its own: start it as a terminal would.
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 def ddwmr_cli(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run([sys.executable, "-m", "ddwmr.cli", *args], capture_output=True, text=True,
                           env=_env(), timeout=120, check=False)
@@ -410,7 +405,7 @@ def _interrupt(proc: subprocess.Popen[str], ready: str) -> tuple[str, str]:
 def test_cli_ctrl_c_prints_the_report_and_exits_130() -> None:
     proc = subprocess.Popen([sys.executable, "-m", "ddwmr.cli", "rt", "--rate", str(RATE), "--seconds", str(LONG_S),
                              "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env(),
-                            preexec_fn=_default_sigint)
+                            preexec_fn=default_sigint)
     out, err = _interrupt(proc, "ddwmr: rt:")
     assert proc.returncode == 130, err
     r = _from_json(out)
@@ -425,7 +420,7 @@ def test_cli_ctrl_c_prints_the_report_and_exits_130() -> None:
 def test_cli_ctrl_c_text_report() -> None:
     proc = subprocess.Popen([sys.executable, "-m", "ddwmr.cli", "rt", "--rate", str(RATE), "--seconds", str(LONG_S),
                              "--pacer", "hybrid"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=_env(), preexec_fn=_default_sigint)
+                            env=_env(), preexec_fn=default_sigint)
     out, err = _interrupt(proc, "ddwmr: rt:")
     assert proc.returncode == 130, err
     assert "policy skip: interrupted (Ctrl-C)" in out and "pacer      hybrid, margin" in out
@@ -472,7 +467,7 @@ elif mode == "handler":
 
 def _api_child(mode: str) -> dict:
     proc = subprocess.Popen([sys.executable, "-c", _API_CHILD, mode, str(LONG_S)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=_env(), preexec_fn=_default_sigint)
+                            stderr=subprocess.PIPE, text=True, env=_env(), preexec_fn=default_sigint)
     out, err = _interrupt(proc, "ready")
     assert proc.returncode == 0, err
     result: dict = json.loads(out)
