@@ -29,7 +29,10 @@
 # Each holds caught.txt, missed.txt, timeout.txt, unviable.txt (one mutant a line),
 # survivors.txt (what goes on) and outcomes.json; the script prints the counts of each pass.
 # DDWMR_MUTANTS_JOBS (default 2) sets the jobs of the unit pass and of a later pass given 40 or
-# more mutants; DDWMR_MUTANTS_RESUME=1 keeps a finished unit pass.
+# more mutants; DDWMR_MUTANTS_RESUME=1 keeps a finished unit pass. With it,
+# DDWMR_MUTANTS_AGAIN=REGEX first tests the unit pass's survivors whose names match REGEX (grep -E)
+# again with the unit tests as they are now (after adding one for them), in unit-again/, and goes
+# on with what is left.
 #
 # Cost: an incremental build of the core and the pass's test binaries per mutant (the `test`
 # profile: opt-level 3, incremental; 1 for the unit pass) plus the tests; doc tests are not run.
@@ -219,7 +222,36 @@ survivors() { # pass given-list-or-empty
 }
 survivors unit ""
 
+# The survivors by their exact names (file:line:col: description), regex-escaped and anchored.
+select_from() { # list
+  select=()
+  while IFS= read -r name; do
+    select+=(--re "^$(printf '%s' "$name" | sed 's/[][\\.*+?(){}|^$]/\\&/g')\$")
+  done <"$1"
+}
+
 previous=unit
+again=${DDWMR_MUTANTS_AGAIN:-}
+if [ -n "$again" ] && [ "${DDWMR_MUTANTS_RESUME:-0}" = 1 ]; then
+  rm -rf "${out:?}/unit-again"
+  mkdir -p "$out/unit-again"
+  grep -E -e "$again" "$out/unit/mutants.out/survivors.txt" >"$out/given-unit-again.txt" || true
+  if [ "$(count "$out/given-unit-again.txt")" -gt 0 ]; then
+    select_from "$out/given-unit-again.txt"
+    status=0
+    CARGO_PROFILE_TEST_OPT_LEVEL=1 cargo mutants "${common[@]}" --output "$out/unit-again" "${select[@]}" \
+      ${rest[@]+"${rest[@]}"} -- --lib || status=$?
+    survivors unit-again "$out/given-unit-again.txt"
+    summary unit-again
+    # What goes on: the unit pass's survivors that were not tested again, and those that survived.
+    { grep -v -x -F -f "$out/given-unit-again.txt" "$out/unit/mutants.out/survivors.txt" || true; } \
+      | cat - "$out/unit-again/mutants.out/survivors.txt" | sort -u >"$out/unit-again/mutants.out/survivors.all"
+    mv "$out/unit-again/mutants.out/survivors.all" "$out/unit-again/mutants.out/survivors.txt"
+    [ "$(count "$out/unit-again/mutants.out/survivors.txt")" -gt 0 ] && status=2
+    echo "scripts/mutants.sh: unit-again pass: $(count "$out/unit-again/mutants.out/survivors.txt") go on"
+    previous=unit-again
+  fi
+fi
 for pass in quick physics all; do
   rm -rf "${out:?}/$pass"
   # cargo-mutants exit codes: 0 nothing missed, 2 some missed, 3 some timed out, others errors.
@@ -231,11 +263,7 @@ for pass in quick physics all; do
   if [ "$n_given" -eq 0 ]; then
     break
   fi
-  # The survivors by their exact names (file:line:col: description), regex-escaped and anchored.
-  select=()
-  while IFS= read -r name; do
-    select+=(--re "^$(printf '%s' "$name" | sed 's/[][\\.*+?(){}|^$]/\\&/g')\$")
-  done <"$given"
+  select_from "$given"
   case "$pass" in
     quick) tests=("${quick[@]}") ;;
     physics) tests=("${physics[@]}") ;;

@@ -445,6 +445,13 @@ mod tests {
         assert!(close(a[(3, 1)], 0.9 * motor.phi()) && close(a[(3, 0)], 0.9 * motor.phi()));
         assert_eq!(a.row(2).iter().fold(0.0, |m: f64, v| m.max(v.abs())), 0.0);
         assert!(close(a[(1, 0)], 9000.0) && a[(1, 2)] == 0.0);
+        // The converter's rows are the coupled model's: L di/dt = E − 1.5 i − 0.9 v_C,
+        // C dv_C/dt = 0.9 i − v_C/10; and ω̇ = … − ζ ω.
+        assert!(close(a[(0, 0)], -150.0) && close(a[(0, 1)], -90.0) && a[(0, 2)] == 0.0);
+        assert!(close(a[(1, 1)], -1000.0) && close(a[(3, 3)], -motor.zeta()) && a[(3, 2)] == 0.0);
+        let (a, _) = continuous(PlantModel::Design, &buck, &motor, 9.0, &st, Topology::Blocked);
+        assert!(a[(0, 0)] == 0.0 && a[(1, 0)] == 0.0 && a[(3, 0)] == 0.0);
+        assert!(close(a[(1, 1)], -1000.0) && close(a[(3, 1)], 0.9 * motor.phi()));
     }
 
     #[test]

@@ -149,9 +149,13 @@ mod tests {
         assert_eq!(degree_for(0.0), Some(MIN_DEGREE));
         assert_eq!(degree_for(0.1), Some(10));
         assert_eq!(degree_for(0.02), Some(8));
-        assert!(degree_for(2.0).unwrap() <= MAX_DEGREE);
+        // ρ = 2: 2²³/24!·e² = 1.0e-16 > 2.78e-17 ≥ 2²⁴/25!·e² = 8.0e-18; ρ = 2.5 needs 26.
+        assert_eq!(degree_for(2.0), Some(MAX_DEGREE));
+        assert_eq!(degree_for(2.5), None);
         assert_eq!(degree_for(20.0), None);
         assert_eq!(degree_for(f64::NAN), None);
+        assert_eq!(degree_for(-1.0), None);
+        assert_eq!(degree_for(f64::INFINITY), None);
     }
 
     #[test]
@@ -181,6 +185,45 @@ mod tests {
         assert_eq!(out[0], 2.0);
         assert!((out[1] - (-5.0 * 0.4)).abs() < 1e-15);
         assert!((out[2] - (10.0 * 0.16 / 2.0)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_rebuilt_series_is_a_new_one_and_every_coefficient_is_written() {
+        // Rebuilt in place from another state and degree, a series must equal a new one to the
+        // bit (nothing of the old one may remain), and event_poly writes each of the degree + 1
+        // coefficients it reports (the buffer is reused across exits and segments).
+        let mut a = Matrix4::zeros();
+        a[(0, 0)] = -1.0;
+        a[(0, 1)] = -3.0;
+        a[(1, 0)] = 3.0;
+        a[(1, 1)] = -1.0;
+        a[(2, 3)] = 1.0;
+        let mut b = Matrix4x2::zeros();
+        b[(0, 0)] = 0.5;
+        b[(1, 1)] = -2.0;
+        let w = Vector2::new(4.0, 1.0);
+        let (x_old, x_new) = (Vector4::new(7.0, 1.0, -2.0, 3.0), Vector4::new(1.0, -0.5, 2.0, 0.25));
+        let g = EventFn {
+            c: nalgebra::RowVector4::new(0.3, -1.0, 0.5, 2.0),
+            cw: nalgebra::RowVector2::new(0.1, -0.2),
+        };
+        for (n_old, n) in [(24, 9), (9, 9), (6, 12)] {
+            let mut s = Series::new(&(a * 2.0), &b, &x_old, &w, n_old);
+            s.rebuild(&a, &b, &x_new, &w, n);
+            let fresh = Series::new(&a, &b, &x_new, &w, n);
+            for tau in [0.05, 0.3] {
+                assert_eq!(s.state(tau), fresh.state(tau));
+                assert_eq!(s.integral(3, tau), fresh.integral(3, tau));
+            }
+            let mut out = [f64::NAN; MAX_DEGREE + 1];
+            let mut want = [f64::NAN; MAX_DEGREE + 1];
+            assert_eq!(s.event_poly(&g, &w, 0.3, &mut out), n + 1);
+            fresh.event_poly(&g, &w, 0.3, &mut want);
+            assert!(out[..=n].iter().all(|c| c.is_finite()), "{n}: {out:?}");
+            assert_eq!(out[..=n], want[..=n], "{n}");
+            // The highest term is (c·Aⁿ⁻¹·v_1)·0.3ⁿ/n!, not 0.
+            assert!(out[n] != 0.0);
+        }
     }
 
     #[test]

@@ -239,6 +239,82 @@ mod tests {
         assert!((eval(&[0.01, -0.1, 0.2, 0.05], s).0).abs() < 1e-17);
     }
 
+    /// Σ b_k s^k term by term, and its derivative (independent of the Horner schemes above).
+    fn poly(b: &[f64], s: f64) -> f64 {
+        b.iter().enumerate().map(|(k, c)| c * s.powi(k as i32)).sum()
+    }
+
+    fn slope(b: &[f64], s: f64) -> f64 {
+        b.iter().enumerate().skip(1).map(|(k, c)| k as f64 * c * s.powi(k as i32 - 1)).sum()
+    }
+
+    /// The zero of `f` in [lo, hi] (f(lo) > 0 ≥ f(hi)) by 200 bisections.
+    fn bisect(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
+        for _ in 0..200 {
+            let m = 0.5 * (lo + hi);
+            if f(m) > 0.0 {
+                lo = m;
+            } else {
+                hi = m;
+            }
+        }
+        hi
+    }
+
+    #[test]
+    fn zeros_at_the_end_and_near_it() {
+        // Reaches 0 exactly at s = 1 (the lower bound of p is 0 there, not above it).
+        assert_eq!(root(&[0.5, -0.5]), Some(1.0));
+        // Convex by its bounds but falling over all of [0, 1] (p′(1) = −0.4), its zero 2.5e-4
+        // before the end: p″ > 0 and p′ < 0 throughout, so the zero is the unique one in [0, 1].
+        let b = [0.7999, -1.5, 1.0, -0.3];
+        let want = bisect(|s| poly(&b, s), 0.0, 1.0);
+        let s = root(&b).unwrap();
+        assert!((s - want).abs() < 1e-14 && want > 0.9997, "{s} {want}");
+    }
+
+    #[test]
+    fn a_convex_dip_is_found_however_shallow() {
+        // p = b0 − s + 0.6 s² + 0.2 s³ with b0 set so that its minimum (at p′ = 0, s ≈ 0.633)
+        // is −1e-3, −1e-12 or +1e-12: the zero is 0.03 or 1e-6 before the minimum, or there is
+        // none. Only a minimum located to far better than 1e-6 tells the last two apart.
+        let rest = [0.0, -1.0, 0.6, 0.2];
+        let s_m = bisect(|s| -slope(&rest, s), 0.0, 1.0);
+        for depth in [1e-3, 1e-12, -1e-12] {
+            let b = [-poly(&rest, s_m) - depth, -1.0, 0.6, 0.2];
+            let l = first_root(&b);
+            assert!(!l.degenerate);
+            if depth > 0.0 {
+                let want = bisect(|s| poly(&b, s), 0.0, s_m);
+                let s = l.s.unwrap();
+                // Newton converges for the 1e-3 dip; at a near-double zero its steps leave the
+                // bracket and the refinement falls back to halving it: eight halvings of [0, s_m].
+                let tol = if depth > 1e-6 { 1e-14 } else { s_m / 256.0 };
+                assert!((s - want).abs() <= tol, "{depth}: {s} {want} {s_m}");
+            } else {
+                assert_eq!(l.s, None, "{b:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn higher_terms_decide_the_classification() {
+        // p″ = −0.6 + 0.594 s ≤ 0 on [0, 1] (the bounds of the cubic term just allow it): concave,
+        // so located without the grid.
+        let b = [0.1, -0.2, -0.3, 0.099];
+        let want = bisect(|s| poly(&b, s), 0.0, 1.0);
+        assert!((root(&b).unwrap() - want).abs() < 1e-15);
+        assert_eq!(root(&[0.1, 0.5, -0.3, 0.099]), None);
+        // p″ = −0.1 + 3 s changes sign, and so does p′: degenerate. p dips below 0 and is back
+        // above it at s = 1, so a concave reading (a zero iff p(1) ≤ 0) would find none.
+        let b = [0.1, -0.5, -0.05, 0.5];
+        assert!(poly(&b, 1.0) > 0.0);
+        let l = first_root(&b);
+        let want = bisect(|s| poly(&b, s), 0.125, 0.25);
+        assert!(l.degenerate);
+        assert!((l.s.unwrap() - want).abs() < 1e-15, "{l:?} {want}");
+    }
+
     #[test]
     fn degenerate_graze_uses_the_grid_and_says_so() {
         // p = 0.001 + (s − 0.5)³·(−1): inflection at 0.5 with p′(0.5) = 0; root at 0.5 + 0.1.
