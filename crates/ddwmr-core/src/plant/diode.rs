@@ -580,6 +580,8 @@ mod tests {
         a[(1, 1)] = -3.0;
         assert_eq!(balance(&a), d);
         assert_eq!(balanced_norm(&a, &d), 13.0);
+        // Column 1 of D⁻¹AD for d = [1, 2, 1, 1]: 100·2/1 and the diagonal's 3.
+        assert_eq!(balanced_norm(&a, &[1.0, 2.0, 1.0, 1.0]), 203.0);
     }
 
     #[test]
