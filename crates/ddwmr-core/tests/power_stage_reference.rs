@@ -5,9 +5,9 @@
 //! The reference uses none of the plant's code. It is written from the circuit: the output node
 //! by Kirchhoff's current law (i = (v_o − v_C)/ESR + v_o/R + i_a), the switch node by the
 //! conducting device, the motor by eq. 10–11 (coupled) or eq. 12 (design). Each topology is
-//! integrated by classical RK4 with 128 substeps a tick (|λ|·h ≤ 1e-3 here, so the local error is
-//! below 1e-17 of the state a substep); an event function that is ≤ 0 at the end of a substep is located by
-//! 64 bisections of that substep, each a single RK4 step from its start. The diodes' state machine
+//! integrated by classical RK4 with 128 substeps a tick (|λ|·h ≤ 5e-3 here, so the local error is
+//! below 1e-14 of the state a substep); an event function that is ≤ 0 at the end of a substep is
+//! located by 64 bisections of that substep, each a single RK4 step from its start. The diodes' state machine
 //! is the textbook one: switch on, the channel conducts both ways; off with i > 0 the freewheeling
 //! diode conducts until i falls to 0; off with i < 0 the body diode until i rises to 0; off with
 //! i = 0 both block until v_o falls below −V_F or rises above E + V_F,body (a diode already
@@ -15,16 +15,16 @@
 //! start of the tick in the diode stage, the average u·E in the synchronous one.
 //!
 //! 2,000 random plants (each wheel its own state, random components 0–3× the prototype's, some
-//! synchronous, no ESR or no drops; both plant models; 50, 20 and 10 kHz; scaled loads and
-//! supplies), 4 ticks of random switch states each, drawn so that the converter crosses the
-//! conduction boundary both ways, including event functions that dip below 0 and come back inside
+//! synchronous, no ESR or no drops; a quarter with a faster converter, L and C down to 0.3× and
+//! 0.1×; both plant models; 50, 20 and 10 kHz; scaled loads and supplies), 4 ticks of random
+//! switch states each, drawn so that the converter crosses the conduction boundary both ways, including event functions that dip below 0 and come back inside
 //! one tick (which the plant's no-event bound must not certify). Criterion per case and state:
 //! |plant − reference| ≤ 1e-10 × the largest magnitude of that state in the case, counted from
 //! 1 mA / 1 mV / 1 mrad/s (and 1 mrad/s·dt for the wheel-angle increment); and the plant's
 //! blocking and unblocking counters equal the events the reference located. Measured worst
-//! (2026-12-23): 7e-12 for i, 6e-13 for v_C, 3e-13 for i_a, 1e-14 for ω and 4e-14 for Δθ; with
-//! 256 substeps the reference's share of it shrinks to 9e-13 for i (RK4's h⁴), so the limit is the
-//! reference's. `cargo test --release -p ddwmr-core --test power_stage_reference -- --nocapture`
+//! (2026-12-23): 9e-12 for i, 4e-12 for v_C, 3e-12 for i_a, 2e-14 for ω and 2e-14 for Δθ. Twice
+//! the substeps cut it eightfold (measured on an earlier case set: 7e-12 to 9e-13 for i; RK4's
+//! error goes as h⁴), so the limit is the reference's. `cargo test --release -p ddwmr-core --test power_stage_reference -- --nocapture`
 //! prints them.
 
 use ddwmr_core::plant::{Plant, PowerStage, Rectifier};
@@ -366,7 +366,7 @@ fn diode_and_parasitic_stages_match_an_independent_integration() {
     const TICKS: usize = 4;
     const FLOOR: [f64; 5] = [1e-3, 1e-3, 1e-3, 1e-3, 0.0];
     let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
-    let params = Params::default();
+    let paper = Params::default();
     let mut worst = [0.0f64; 5];
     let mut total = Events::default();
     let mut dips_back = 0;
@@ -379,6 +379,15 @@ fn diode_and_parasitic_stages_match_an_independent_integration() {
         let rate = [50_000.0, 50_000.0, 20_000.0, 10_000.0][rng.pick(4)];
         let dt = 1.0 / rate;
         let st = random_stage(&mut rng);
+        // A quarter of the plants with a faster converter: L and C down to 0.3× and 0.1× (the
+        // exact steps then need squarings of the matrix exponential).
+        let mut params = paper;
+        if rng.pick(4) == 0 {
+            for b in &mut params.buck {
+                b.l *= rng.range(0.3, 1.5);
+                b.c *= rng.range(0.1, 1.5);
+            }
+        }
         let r_scale = [1.0, 1.0, 0.09, rng.range(0.05, 2.0)][rng.pick(4)];
         let e_scale = [1.0, 1.0, rng.range(0.5, 1.2)][rng.pick(3)];
         let mut plant = Plant::with_power_stage(model, params, st, rate, Pose::default()).unwrap();

@@ -725,6 +725,44 @@ mod tests {
     }
 
     #[test]
+    fn chatter_at_a_threshold_ends_in_the_topology_reached() {
+        // Blocked exactly at a diode's threshold with the output moving away from it: the diode
+        // turns on at τ = 0, its current's first non-zero derivative points the wrong way, so it
+        // turns off at τ = 0, and so on. The fourth event is not located: the tick ends in the
+        // topology reached, counted, the current clamped to its diode's direction. L = 2⁻⁷ H and
+        // dyadic thresholds make the inductor voltage at the threshold exactly 0.
+        let p = Params::default();
+        let buck = Buck { l: 0.0078125, ..p.buck[0] };
+        let dt = 2e-5;
+        let w = Vector2::new(28.0, 1.0);
+        let base = PowerStage { esr: 0.0, v_f: 0.5, v_f_body: 0.75, ..PowerStage::prototype() };
+        // Freewheeling diode: v_o = −V_F and rising (C dv/dt = V_F/R). Body diode: v_o = E + V_F,body
+        // and falling.
+        for (x0, conducting) in [
+            (Vector4::new(0.0, -0.5, 0.0, 0.0), Topology::Freewheel),
+            (Vector4::new(0.0, 28.75, 0.0, 0.0), Topology::Reverse),
+        ] {
+            let t = WheelTables::new(PlantModel::Coupled, &buck, &p.motor[0], buck.r, &base, dt, 0);
+            let deg = degree_needed(t.rho).unwrap();
+            let mut stats = WheelStats::default();
+            let mut x = x0;
+            t.step(deg, dt, &mut x, 0.0, 28.0, &mut stats);
+            let want = WheelStats { blocking: 1, unblocking: 2, located: 1, degenerate: 0, truncated: 1 };
+            assert_eq!(stats, want, "{conducting:?}");
+            assert_eq!(x[0], 0.0);
+            // The rest is the conducting topology's tick (its series to rounding), not the
+            // blocked one's, where the circuit really stays: the wrong-way current's charge puts
+            // 22 nV (freewheeling diode) and 1.3 µV (body diode) on v_C in this tick.
+            let mut y = x0;
+            t.topo[conducting as usize].disc.step(&mut y, &w);
+            assert!(y[0] != 0.0 && (x - y).remove_row(0).abs().max() < 1e-13, "{x} {y}");
+            let mut z = x0;
+            t.topo[Topology::Blocked as usize].disc.step(&mut z, &w);
+            assert!((x[1] - z[1]).abs() < 2e-6 && x[1] != z[1], "{x} {z}");
+        }
+    }
+
+    #[test]
     fn synchronous_or_zero_drop_diode_is_still_consistent() {
         // A diode stage without drops or resistances still blocks at i = 0 (an ideal diode).
         let st = PowerStage { rectifier: Rectifier::Diode, ..PowerStage::ideal() };
