@@ -565,6 +565,20 @@ mod tests {
     }
 
     #[test]
+    fn squarings_by_hand() {
+        // C = 1 µF at 10 kHz: the column of the inductor current in A·dt holds k/C·dt = 100,
+        // the rest of the augmented matrix under 2: ‖M‖₁ ∈ [64, 128), 8 squarings bring it to ½.
+        let p = Params::default();
+        let buck = Buck { c: 1e-6, ..p.buck[0] };
+        let st = PowerStage::prototype();
+        let n = WheelTables::squarings_needed(PlantModel::Coupled, &buck, &p.motor[0], buck.r, &st, 1e-4);
+        assert_eq!(n, 8);
+        // The prototype at 50 kHz needs none.
+        let n = WheelTables::squarings_needed(PlantModel::Coupled, &p.buck[0], &p.motor[0], 100.0, &st, 2e-5);
+        assert_eq!(n, 0);
+    }
+
+    #[test]
     fn balancing_by_hand() {
         // [0 100; 1 0] in the first block: d = [10, 1] makes it [0 10; 10 0]. Row 2 has no
         // off-diagonal entry (nothing to balance it against), nor has column 3.

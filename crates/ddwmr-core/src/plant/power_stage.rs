@@ -419,8 +419,8 @@ mod tests {
         };
         let o = Output::new(9.0, 1.0);
         assert!(close(o.k, 0.9) && close(o.kr, 0.9));
-        // v_o = 0.9·10 + 0.9·(1.5 − 0.5).
-        assert!(close(o.voltage(1.5, 10.0, 0.5), 9.9));
+        // v_o = 0.9·10 + 0.9·(2 − 0.5).
+        assert!(close(o.voltage(2.0, 10.0, 0.5), 10.35));
         let (a, b) = continuous(PlantModel::Coupled, &buck, &motor, 9.0, &st, Topology::On);
         // L di/dt = E − (0.5 + 0.1 + 0.9) i − 0.9 v_C + 0.9 i_a
         assert!(close(a[(0, 0)], -150.0) && close(a[(0, 1)], -90.0) && close(a[(0, 2)], 90.0));

@@ -275,13 +275,13 @@ mod tests {
 
     #[test]
     fn a_convex_dip_is_found_however_shallow() {
-        // p = b0 − s + 0.6 s² + 0.2 s³ with b0 set so that its minimum (at p′ = 0, s ≈ 0.633)
-        // is −1e-3, −1e-12 or +1e-12: the zero is 0.03 or 1e-6 before the minimum, or there is
-        // none. Only a minimum located to far better than 1e-6 tells the last two apart.
-        let rest = [0.0, -1.0, 0.6, 0.2];
+        // p = b0 − 10 s + 6 s² + 2 s³ with b0 set so that its minimum (at p′ = 0, s ≈ 0.633,
+        // p″ ≈ 20) is −1e-2, −1e-13 or +1e-13: the zero is 0.03 or 1e-7 before the minimum, or
+        // there is none. Only a minimum located to better than 1e-7 tells the last two apart.
+        let rest = [0.0, -10.0, 6.0, 2.0];
         let s_m = bisect(|s| -slope(&rest, s), 0.0, 1.0);
-        for depth in [1e-3, 1e-12, -1e-12] {
-            let b = [-poly(&rest, s_m) - depth, -1.0, 0.6, 0.2];
+        for depth in [1e-2, 1e-13, -1e-13] {
+            let b = [-poly(&rest, s_m) - depth, -10.0, 6.0, 2.0];
             let l = first_root(&b);
             assert!(!l.degenerate);
             if depth > 0.0 {
@@ -290,6 +290,7 @@ mod tests {
                 // Newton converges for the 1e-3 dip; at a near-double zero its steps leave the
                 // bracket and the refinement falls back to halving it: eight halvings of [0, s_m].
                 let tol = if depth > 1e-6 { 1e-14 } else { s_m / 256.0 };
+                assert!(s < s_m);
                 assert!((s - want).abs() <= tol, "{depth}: {s} {want} {s_m}");
             } else {
                 assert_eq!(l.s, None, "{b:?}");
@@ -313,6 +314,20 @@ mod tests {
         let want = bisect(|s| poly(&b, s), 0.125, 0.25);
         assert!(l.degenerate);
         assert!((l.s.unwrap() - want).abs() < 1e-15, "{l:?} {want}");
+        // p″ = −0.6 + 1.2 s changes sign; p′ ∈ [−0.55, −0.4] does not, but its bounds
+        // (−0.4 ∓ 0.6) cannot show it: degenerate as documented, its zero found on the grid.
+        let b = [0.3, -0.4, -0.3, 0.2];
+        let l = first_root(&b);
+        assert!(l.degenerate);
+        assert!((l.s.unwrap() - bisect(|s| poly(&b, s), 0.0, 1.0)).abs() < 1e-15, "{l:?}");
+    }
+
+    #[test]
+    fn a_touch_is_a_zero() {
+        // (s − 0.5)²: its minimum is exactly 0 at s = 0.5, the first s with p ≤ 0. A double zero
+        // is refined by halvings (Newton is linear there): near 0.5, not at it.
+        let s = root(&[0.25, -1.0, 1.0]).unwrap();
+        assert!((s - 0.5).abs() < 0.01, "{s}");
     }
 
     #[test]
