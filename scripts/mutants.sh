@@ -38,7 +38,9 @@
 # profile: opt-level 3, incremental; 1 for the unit pass) plus the tests; doc tests are not run.
 # On two cores (2026-12-23): about 4 s a mutant in the unit pass (two jobs), 6–10 s in the quick
 # pass and 15–25 s in the closed-loop one; the whole set is about three hours (docs/mutants.md).
-# --shard k/n splits a run across machines or sessions.
+# --shard k/n splits a run across machines or sessions. A run stopped during an in-place build
+# can leave the copy's incremental cache inconsistent (the next baseline then fails to link, and
+# the script stops saying so): rm -rf target/mutants/tree/target.
 #
 # Install once: cargo install cargo-mutants --locked --version '^27'
 set -euo pipefail
@@ -208,6 +210,19 @@ if [ "$list_only" -eq 1 ]; then
 fi
 summary unit
 
+# cargo-mutants exit codes: 0 nothing missed, 2 some missed, 3 some timed out; anything else
+# (4: the unmutated tree failed to build or pass its tests) means the pass tested nothing.
+failed() { # pass status
+  case "$2" in
+    0 | 2 | 3) return 1 ;;
+  esac
+  echo "scripts/mutants.sh: the $1 pass failed (cargo-mutants exit $2): see $out/$1/mutants.out/debug.log" >&2
+  return 0
+}
+if failed unit "$status"; then
+  exit "$status"
+fi
+
 # What a pass leaves for the next: its missed and timed-out mutants among those it was given.
 # (cargo-mutants 27.1 applies neither --re nor --exclude-re to the mutants that delete a field
 # from a struct expression with `..base`: every later pass runs those again whatever it is given,
@@ -241,6 +256,9 @@ if [ -n "$again" ] && [ "${DDWMR_MUTANTS_RESUME:-0}" = 1 ]; then
     status=0
     CARGO_PROFILE_TEST_OPT_LEVEL=1 cargo mutants "${common[@]}" --output "$out/unit-again" "${select[@]}" \
       ${rest[@]+"${rest[@]}"} -- --lib || status=$?
+    if failed unit-again "$status"; then
+      exit "$status"
+    fi
     survivors unit-again "$out/given-unit-again.txt"
     summary unit-again
     # What goes on: the unit pass's survivors that were not tested again, and those that survived.
@@ -254,7 +272,6 @@ if [ -n "$again" ] && [ "${DDWMR_MUTANTS_RESUME:-0}" = 1 ]; then
 fi
 for pass in quick physics all; do
   rm -rf "${out:?}/$pass"
-  # cargo-mutants exit codes: 0 nothing missed, 2 some missed, 3 some timed out, others errors.
   if [ "$status" -ne 2 ] && [ "$status" -ne 3 ]; then
     break
   fi
@@ -279,6 +296,9 @@ for pass in quick physics all; do
   status=0
   cargo mutants "${args[@]}" --output "$out/$pass" "${select[@]}" ${rest[@]+"${rest[@]}"} -- "${tests[@]}" \
     || status=$?
+  if failed "$pass" "$status"; then
+    exit "$status"
+  fi
   survivors "$pass" "$out/given-$pass.txt"
   summary "$pass"
   echo "scripts/mutants.sh: $pass pass: $(count "$out/$pass/mutants.out/survivors.txt") of the $n_given given survive"
