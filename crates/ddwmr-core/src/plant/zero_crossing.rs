@@ -278,10 +278,17 @@ mod tests {
         // p = b0 − 10 s + 6 s² + 2 s³ with b0 set so that its minimum (at p′ = 0, s ≈ 0.633,
         // p″ ≈ 20) is −1e-2, −1e-13 or +1e-13: the zero is 0.03 or 1e-7 before the minimum, or
         // there is none. Only a minimum located to better than 1e-7 tells the last two apart.
-        let rest = [0.0, -10.0, 6.0, 2.0];
+        // The same with −10 s + 20 s² + 10 s³ (minimum at s ≈ 0.215, where the cubic's share of
+        // p″ differs most from its share at s = 1).
+        for rest in [[0.0, -10.0, 6.0, 2.0], [0.0, -10.0, 20.0, 10.0]] {
+            dips_of(rest);
+        }
+    }
+
+    fn dips_of(rest: [f64; 4]) {
         let s_m = bisect(|s| -slope(&rest, s), 0.0, 1.0);
         for depth in [1e-2, 1e-13, -1e-13] {
-            let b = [-poly(&rest, s_m) - depth, -10.0, 6.0, 2.0];
+            let b = [-poly(&rest, s_m) - depth, rest[1], rest[2], rest[3]];
             let l = first_root(&b);
             assert!(!l.degenerate);
             if depth > 0.0 {
