@@ -187,17 +187,23 @@ mod tests {
         assert!((out[2] - (10.0 * 0.16 / 2.0)).abs() < 1e-15);
     }
 
-    #[test]
-    fn a_rebuilt_series_is_a_new_one_and_every_coefficient_is_written() {
-        // Rebuilt in place from another state and degree, a series must equal a new one to the
-        // bit (nothing of the old one may remain), and event_poly writes each of the degree + 1
-        // coefficients it reports (the buffer is reused across exits and segments).
+    /// A rotation-plus-decay block (eigenvalues −1 ± 3i) and an integrator.
+    fn rotation_and_decay() -> Matrix4<f64> {
         let mut a = Matrix4::zeros();
         a[(0, 0)] = -1.0;
         a[(0, 1)] = -3.0;
         a[(1, 0)] = 3.0;
         a[(1, 1)] = -1.0;
         a[(2, 3)] = 1.0;
+        a
+    }
+
+    #[test]
+    fn a_rebuilt_series_is_a_new_one_and_every_coefficient_is_written() {
+        // Rebuilt in place from another state and degree, a series must equal a new one to the
+        // bit (nothing of the old one may remain), and event_poly writes each of the degree + 1
+        // coefficients it reports (the buffer is reused across exits and segments).
+        let a = rotation_and_decay();
         let mut b = Matrix4x2::zeros();
         b[(0, 0)] = 0.5;
         b[(1, 1)] = -2.0;
@@ -228,13 +234,8 @@ mod tests {
 
     #[test]
     fn series_matches_the_matrix_exponential() {
-        // A rotation-plus-decay block: x(τ) = e^{Aτ}x0 checked against expm of the scaled matrix.
-        let mut a = Matrix4::zeros();
-        a[(0, 0)] = -1.0;
-        a[(0, 1)] = -3.0;
-        a[(1, 0)] = 3.0;
-        a[(1, 1)] = -1.0;
-        a[(2, 3)] = 1.0;
+        // x(τ) = e^{Aτ}x0 checked against expm of the scaled matrix.
+        let a = rotation_and_decay();
         let b = Matrix4x2::zeros();
         let x0 = Vector4::new(1.0, -0.5, 2.0, 0.25);
         let s = Series::new(&a, &b, &x0, &Vector2::new(0.0, 1.0), degree_for(0.9).unwrap());
