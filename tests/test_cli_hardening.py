@@ -293,3 +293,51 @@ def test_reproduce_with_a_faulted_member_reports_it_and_exits_3(
     text = (out / "report.md").read_text(encoding="utf-8")
     assert "**Faults**" in text and "in run k = 1" in text
     assert "could not be checked" in text  # every scenario has a faulted controller: no verdict
+
+
+def test_a_ctrl_c_whose_exception_is_swallowed_still_stops_the_outputs(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # A KeyboardInterrupt raised inside a compiled call's argument conversion is reported as
+    # "Exception ignored" and lost (seen once in `reproduce`, at the TraceDecimator of a run):
+    # the staged outputs must still not be committed, and the command exits 130.
+    from ddwmr import files, interrupts
+
+    target = tmp_path / "out.txt"
+    with pytest.raises(KeyboardInterrupt), interrupts.watched():
+        with files.Staging() as stage:
+            stage.path(target).write_text("partial", encoding="utf-8")
+            try:
+                signal.raise_signal(signal.SIGINT)
+            except KeyboardInterrupt:
+                pass  # swallowed, as the compiled call did
+    assert list(tmp_path.iterdir()) == []
+    # Outside the block the note is gone; with the program's own handler nothing is noted.
+    interrupts.check()
+    seen: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda *_: seen.append(1))
+    try:
+        with interrupts.watched():
+            signal.raise_signal(signal.SIGINT)
+            interrupts.check()
+        assert seen == [1]
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    # The command line: a swallowed Ctrl-C during a run ends it with 130 and no outputs.
+    out = tmp_path / "rep"
+
+    def swallowing(*args: object, **kwargs: object) -> object:
+        try:
+            signal.raise_signal(signal.SIGINT)
+        except KeyboardInterrupt:
+            pass
+        return real(*args, **kwargs)
+
+    from ddwmr import cli
+    from ddwmr import experiment as ex
+
+    real = ex._ddwmr.TraceDecimator
+    monkeypatch.setattr(ex._ddwmr, "TraceDecimator", swallowing)
+    status = cli.main(["reproduce", "--ensemble", "1", "--seconds", "0.05", "--rate", "10000", "--out", str(out)])
+    assert status == 130
+    assert list(out.iterdir()) == []

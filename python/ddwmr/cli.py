@@ -32,7 +32,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-from ddwmr import _ddwmr, sweep_cli
+from ddwmr import _ddwmr, interrupts, sweep_cli
 from ddwmr import experiment as ex
 from ddwmr import scenario_file as sf
 from ddwmr.config import ConfigError, Scenario
@@ -602,7 +602,10 @@ def _dispatch(argv: Sequence[str] | None) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the `ddwmr` script; returns the exit status."""
     try:
-        return _dispatch(argv)
+        with interrupts.watched():
+            status = _dispatch(argv)
+            interrupts.check()
+            return status
     except SystemExit as exc:  # argparse: --help (0) and usage errors (2, already printed)
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
     except (sf.ScenarioFileError, UsageError, ex.SamplingError, ConfigError, OutputError) as exc:

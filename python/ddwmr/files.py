@@ -15,6 +15,8 @@ from collections.abc import Iterator
 from pathlib import Path
 from types import TracebackType
 
+from ddwmr import interrupts
+
 __all__ = ["OutputError", "Staging", "check_writable", "staged"]
 
 
@@ -67,6 +69,7 @@ class Staging:
         return tmp
 
     def commit(self) -> None:
+        interrupts.check()  # a Ctrl-C whose KeyboardInterrupt was swallowed still stops here
         for tmp, target in self._pending:
             os.replace(tmp, target)
         self._pending.clear()

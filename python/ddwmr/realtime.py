@@ -62,7 +62,7 @@ from typing import Any, Literal, cast
 
 import numpy as np
 
-from . import _ddwmr
+from . import _ddwmr, interrupts
 
 __all__ = ["DEFAULT_CATCH_UP_MAX", "DEFAULT_COMPUTE_BIN_NS", "DEFAULT_LATENCY_BIN_NS", "DEFAULT_WATCHDOG_S",
            "HYBRID_BELOW_PERIOD_NS", "MAX_SECONDS", "PACERS", "POLICIES", "Interrupted", "Pacer", "Policy",
@@ -98,7 +98,7 @@ def default_pacer(rate_hz: float) -> Pacer:
 
 
 def _sigint_is_python_default() -> bool:
-    return signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    return interrupts.is_python_default(signal.getsignal(signal.SIGINT))
 
 
 def run(
