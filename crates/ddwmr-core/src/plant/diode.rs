@@ -255,6 +255,11 @@ impl WheelTables {
                 // At a conduction entry g = ±i starts at exactly 0 with g′ ≥ 0 (0 when entered at
                 // a located instant): search g/τ (g′ > 0) or g/τ² instead, whose first zero is the
                 // current's return to 0.
+                // Elsewhere g starting at exactly 0 is a state on the threshold: crossed at τ = 0
+                // only if g falls from there, so search g/τᵏ, k its leading zeros (the same zeros
+                // on (0, 1]; none if g ≡ 0, e.g. a zero-drop diode at rest). Else a state moving
+                // away from the threshold would turn the diode on and off at τ = 0 until the
+                // event budget ran out.
                 let shift = match (entered, exit) {
                     (true, Exit::DiodeOff | Exit::BodyDiodeOff) => {
                         if buf[1] > 0.0 {
@@ -263,9 +268,10 @@ impl WheelTables {
                             2
                         }
                     }
+                    _ if buf[0] == 0.0 => leading_zeros(buf.get(..len).unwrap_or(&[])),
                     _ => 0,
                 };
-                // `get`: shift ≤ 2 < len always; no slicing panic in the step either way.
+                // `get`: shift ≤ len always; no slicing panic in the step either way.
                 let l = first_root(buf.get(shift..len).unwrap_or(&[]));
                 stats.degenerate += u64::from(l.degenerate);
                 if let Some(s) = l.s {
@@ -324,6 +330,13 @@ impl WheelTables {
         }
         dtheta
     }
+}
+
+/// How many of `b`'s coefficients come before its first non-zero one (`b.len()` if none), with
+/// the same work for every value.
+#[inline]
+fn leading_zeros(b: &[f64]) -> usize {
+    b.iter().enumerate().rev().fold(b.len(), |k, (j, &c)| if c != 0.0 { j } else { k })
 }
 
 /// Degree of the series for tables with balanced norm `rho` (`None`: more than
@@ -738,42 +751,123 @@ mod tests {
         assert!((d - s1.integral(3, 0.25 * dt) - s2.integral(3, 0.75 * dt)).abs() < 1e-18);
     }
 
-    #[test]
-    fn chatter_at_a_threshold_ends_in_the_topology_reached() {
-        // Blocked exactly at a diode's threshold with the output moving away from it: the diode
-        // turns on at τ = 0, its current's first non-zero derivative points the wrong way, so it
-        // turns off at τ = 0, and so on. The fourth event is not located: the tick ends in the
-        // topology reached, counted, the current clamped to its diode's direction. L = 2⁻⁷ H and
-        // dyadic thresholds make the inductor voltage at the threshold exactly 0.
+    /// The test stage of the threshold tests: L = 2⁻⁷ H and dyadic thresholds, so that a state
+    /// on a threshold gives an event function of exactly 0 and an inductor voltage of exactly 0.
+    fn on_threshold_tables(dt: f64) -> (WheelTables, usize) {
         let p = Params::default();
         let buck = Buck { l: 0.0078125, ..p.buck[0] };
-        let dt = 2e-5;
-        let w = Vector2::new(28.0, 1.0);
         let base = PowerStage { esr: 0.0, v_f: 0.5, v_f_body: 0.75, ..PowerStage::prototype() };
+        let t = WheelTables::new(PlantModel::Coupled, &buck, &p.motor[0], buck.r, &base, dt, 0);
+        let deg = degree_needed(t.rho).unwrap();
+        (t, deg)
+    }
+
+    #[test]
+    fn a_state_on_a_threshold_moving_away_stays_blocked() {
+        // Blocked exactly at a diode's threshold with the output moving away from it: the event
+        // function starts at 0 and rises, so no diode turns on; the tick is the blocked
+        // topology's. (Before, the diode was turned on at τ = 0, its current's first non-zero
+        // derivative pointed the wrong way, it was turned off at τ = 0, and so on until the
+        // event budget was spent: 1 blocking, 2 unblockings, 1 truncation, the tick integrated
+        // in the conducting topology, 22 nV and 1.3 µV off on v_C here.)
+        let dt = 2e-5;
+        let (t, deg) = on_threshold_tables(dt);
+        let w = Vector2::new(28.0, 1.0);
         // Freewheeling diode: v_o = −V_F and rising (C dv/dt = V_F/R). Body diode: v_o = E + V_F,body
         // and falling.
-        for (x0, conducting) in [
-            (Vector4::new(0.0, -0.5, 0.0, 0.0), Topology::Freewheel),
-            (Vector4::new(0.0, 28.75, 0.0, 0.0), Topology::Reverse),
+        for (x0, exit) in [
+            (Vector4::new(0.0, -0.5, 0.0, 0.0), Exit::DiodeOn),
+            (Vector4::new(0.0, 28.75, 0.0, 0.0), Exit::BodyDiodeOn),
         ] {
-            let t = WheelTables::new(PlantModel::Coupled, &buck, &p.motor[0], buck.r, &base, dt, 0);
-            let deg = degree_needed(t.rho).unwrap();
+            assert_eq!(t.exits[exit as usize].eval(&x0, &w), 0.0, "{exit:?} on its threshold");
             let mut stats = WheelStats::default();
             let mut x = x0;
             t.step(deg, dt, &mut x, 0.0, 28.0, &mut stats);
+            assert_eq!(stats, WheelStats { located: 1, ..WheelStats::default() }, "{exit:?}");
+            let mut z = x0;
+            t.topo[Topology::Blocked as usize].disc.step(&mut z, &w);
+            assert_eq!(x[0], 0.0);
+            assert!((x - z).abs().max() < 1e-13 && t.exits[exit as usize].eval(&x, &w) > 0.0, "{x} {z}");
+        }
+    }
+
+    #[test]
+    fn the_event_budget_holds_against_event_functions_that_contradict_the_dynamics() {
+        // Bounded work whatever the event functions say: the diode's turn-on made unconditional
+        // (g ≡ −1) at a state whose conduction current would flow the wrong way (the threshold
+        // states above). It turns on at τ = 0, its current turns it off at τ = 0, and so on; the
+        // fourth event is not located: the tick ends in the topology reached, counted, the
+        // current clamped to its diode's direction.
+        let dt = 2e-5;
+        let (t, deg) = on_threshold_tables(dt);
+        let w = Vector2::new(28.0, 1.0);
+        let always = EventFn { c: RowVector4::zeros(), cw: RowVector2::new(0.0, -1.0) };
+        for (x0, exit, conducting) in [
+            (Vector4::new(0.0, -0.5, 0.0, 0.0), Exit::DiodeOn, Topology::Freewheel),
+            (Vector4::new(0.0, 28.75, 0.0, 0.0), Exit::BodyDiodeOn, Topology::Reverse),
+        ] {
+            let mut forced = t;
+            forced.exits[exit as usize] = always;
+            let mut stats = WheelStats::default();
+            let mut x = x0;
+            forced.step(deg, dt, &mut x, 0.0, 28.0, &mut stats);
             let want = WheelStats { blocking: 1, unblocking: 2, located: 1, degenerate: 0, truncated: 1 };
             assert_eq!(stats, want, "{conducting:?}");
             assert_eq!(x[0], 0.0);
-            // The rest is the conducting topology's tick (its series to rounding), not the
-            // blocked one's, where the circuit really stays: the wrong-way current's charge puts
-            // 22 nV (freewheeling diode) and 1.3 µV (body diode) on v_C in this tick.
+            // The rest is the conducting topology's tick (its series to rounding), whose current
+            // ends the wrong way (hence the clamp).
             let mut y = x0;
             t.topo[conducting as usize].disc.step(&mut y, &w);
-            assert!(y[0] != 0.0 && (x - y).remove_row(0).abs().max() < 1e-13, "{x} {y}");
-            let mut z = x0;
-            t.topo[Topology::Blocked as usize].disc.step(&mut z, &w);
-            assert!((x[1] - z[1]).abs() < 2e-6 && x[1] != z[1], "{x} {z}");
+            let wrong_way = if conducting == Topology::Freewheel { y[0] < 0.0 } else { y[0] > 0.0 };
+            assert!(wrong_way && (x - y).remove_row(0).abs().max() < 1e-13, "{x} {y}");
         }
+    }
+
+    #[test]
+    fn a_state_on_a_threshold_moving_into_it_turns_the_diode_on_at_once() {
+        // The same threshold, the output falling through it (a motor current of 1 A discharges C
+        // faster than the load charges it): the diode turns on at τ = 0 and conducts all tick.
+        let dt = 2e-5;
+        let (t, deg) = on_threshold_tables(dt);
+        let w = Vector2::new(28.0, 1.0);
+        let x0 = Vector4::new(0.0, -0.5, 1.0, 0.0);
+        let mut stats = WheelStats::default();
+        let mut x = x0;
+        t.step(deg, dt, &mut x, 0.0, 28.0, &mut stats);
+        assert_eq!(stats, WheelStats { located: 1, unblocking: 1, ..WheelStats::default() });
+        let mut y = x0;
+        t.topo[Topology::Freewheel as usize].disc.step(&mut y, &w);
+        assert!(x[0] > 0.0 && (x - y).abs().max() < 1e-13, "{x} {y}");
+    }
+
+    #[test]
+    fn a_zero_drop_diode_stage_at_rest_stays_at_rest_without_events() {
+        // V_F = 0: at rest the blocked state sits on the freewheeling diode's threshold with
+        // nothing moving, g ≡ 0: not an event (it was one blocking, two unblockings and a
+        // truncation a tick).
+        let st = PowerStage { rectifier: Rectifier::Diode, v_f: 0.0, ..PowerStage::prototype() };
+        let dt = 2e-5;
+        let t = tables(&st, dt);
+        let deg = degree_needed(t.rho).unwrap();
+        let mut stats = WheelStats::default();
+        let mut x = Vector4::zeros();
+        for _ in 0..10 {
+            t.step(deg, dt, &mut x, 0.0, 28.0, &mut stats);
+        }
+        assert_eq!(x, Vector4::zeros());
+        // Each tick is located (g = 0 is not above the no-event bound, 0 for a state that does
+        // not move) and finds no event.
+        let want = WheelStats { located: 10, ..WheelStats::default() };
+        assert_eq!(stats, want);
+    }
+
+    #[test]
+    fn leading_zeros_by_hand() {
+        assert_eq!(leading_zeros(&[1.0, 0.0]), 0);
+        assert_eq!(leading_zeros(&[0.0, -0.0, 3.0, 0.0, 2.0]), 2);
+        assert_eq!(leading_zeros(&[0.0, f64::NAN]), 1);
+        assert_eq!(leading_zeros(&[0.0, 0.0, 0.0]), 3);
+        assert_eq!(leading_zeros(&[]), 0);
     }
 
     #[test]
