@@ -24,7 +24,12 @@
 //! Each located root is bracketed (p(lo) > 0 ≥ p(hi)) and refined by [`NEWTON_STEPS`] Newton
 //! steps that fall back to bisection whenever a step leaves the bracket: quadratic convergence
 //! from the secant start (the error squares each step, ~4 steps to full precision for the near-
-//! linear functions here), and never worse than halving the bracket.
+//! linear functions here), and never worse than halving the bracket. In the convex case the
+//! start is the zero of the quadratic model at the minimum instead: at a near-double zero (a
+//! shallow dip) Newton from the secant point converges only linearly, and eight steps would
+//! locate it to 1/256 of the bracket rather than to rounding.
+
+use crate::math::sqrt;
 
 /// Newton steps per located root (fixed work; more than the ~4 a near-linear p needs).
 pub const NEWTON_STEPS: usize = 8;
@@ -70,8 +75,15 @@ fn eval_derivative(b: &[f64], s: f64) -> (f64, f64) {
 /// The zero of `f` in [lo, hi] given f(lo) = `f_lo` > 0 ≥ f(hi) = `f_hi`; `f` returns (f, f′).
 /// Safeguarded Newton from the secant point, [`NEWTON_STEPS`] steps.
 #[inline]
-fn bracketed(f: impl Fn(f64) -> (f64, f64), mut lo: f64, mut hi: f64, f_lo: f64, f_hi: f64) -> f64 {
-    let mut x = lo + (hi - lo) * (f_lo / (f_lo - f_hi));
+fn bracketed(f: impl Fn(f64) -> (f64, f64), lo: f64, hi: f64, f_lo: f64, f_hi: f64) -> f64 {
+    let secant = lo + (hi - lo) * (f_lo / (f_lo - f_hi));
+    refined(f, lo, hi, secant)
+}
+
+/// [`bracketed`] from `start` (the midpoint if `start` is not in [lo, hi]).
+#[inline]
+fn refined(f: impl Fn(f64) -> (f64, f64), mut lo: f64, mut hi: f64, start: f64) -> f64 {
+    let mut x = start;
     if !(x >= lo && x <= hi) {
         x = 0.5 * (lo + hi);
     }
@@ -160,7 +172,22 @@ pub fn first_root(b: &[f64]) -> Located {
             -dp1,
         );
         let p_m = eval(b, s_m).0;
-        return if p_m > 0.0 { none } else { root_in(s_m, p_m) };
+        if p_m > 0.0 {
+            return none;
+        }
+        if p_m == 0.0 {
+            // A touch: the minimum is the first zero (Newton's f′ = 0 there would leave it).
+            return Located { s: Some(s_m), degenerate: false };
+        }
+        // Newton from the secant point converges only linearly towards a near-double zero (a
+        // dip far shallower than p's size), and eight steps then end as halvings. The zero of
+        // the quadratic model at the minimum, s_m − √(−2p(s_m)/p″(s_m)), is off by the cubic
+        // term's share of the distance only; it falls back to the secant point outside the
+        // bracket (a deep dip, where the secant start converges anyway).
+        let ddp_m = eval_derivative(b, s_m).1;
+        let quadratic = s_m - sqrt(-2.0 * p_m / ddp_m);
+        let start = if quadratic >= 0.0 && quadratic <= s_m { quadratic } else { s_m * (b0 / (b0 - p_m)) };
+        return Located { s: Some(refined(|s| eval(b, s), 0.0, s_m, start)), degenerate: false };
     }
     // Degenerate: first sign change on the grid.
     let mut found = None;
@@ -294,9 +321,10 @@ mod tests {
             if depth > 0.0 {
                 let want = bisect(|s| poly(&b, s), 0.0, s_m);
                 let s = l.s.unwrap();
-                // Newton converges for the 1e-3 dip; at a near-double zero its steps leave the
-                // bracket and the refinement falls back to halving it: eight halvings of [0, s_m].
-                let tol = if depth > 1e-6 { 1e-14 } else { s_m / 256.0 };
+                // To rounding: p is evaluated to a few ulps of Σ|b_k|, which moves a zero by that
+                // over |p′| there (2e-6 at the 1e-13 dip: 1e-8 of the segment, not 1e-14).
+                let sum: f64 = b.iter().map(|c| c.abs()).sum();
+                let tol = 1e-14_f64.max(8.0 * f64::EPSILON * sum / slope(&b, want).abs());
                 assert!(s < s_m);
                 assert!((s - want).abs() <= tol, "{depth}: {s} {want} {s_m}");
             } else {
@@ -331,10 +359,8 @@ mod tests {
 
     #[test]
     fn a_touch_is_a_zero() {
-        // (s − 0.5)²: its minimum is exactly 0 at s = 0.5, the first s with p ≤ 0. A double zero
-        // is refined by halvings (Newton is linear there): near 0.5, not at it.
-        let s = root(&[0.25, -1.0, 1.0]).unwrap();
-        assert!((s - 0.5).abs() < 0.01, "{s}");
+        // (s − 0.5)²: its minimum is exactly 0 at s = 0.5, the first s with p ≤ 0.
+        assert_eq!(root(&[0.25, -1.0, 1.0]), Some(0.5));
     }
 
     #[test]
