@@ -1,17 +1,24 @@
 //! Instruction-count workload for callgrind (see `benches/icount.sh`): steps a closed loop
 //! through a non-inlined function so callgrind can count exactly the step's instructions.
-//! Usage: icount switched|average|plant [STEPS] [ideal|stage|sensors|all]
-//! (the hardware of the closed loop: ideal, the prototype's power stage, its sensors, or both).
+//! Usage: icount switched|average|plant|task [STEPS] [ideal|stage|sensors|all]
+//! (the hardware of the closed loop: ideal, the prototype's power stage, its sensors, or both;
+//! `task`: the switched closed loop as the firmware runs it, `ControlTask` over `PlantIo`).
 
 use std::hint::black_box;
 
 use ddwmr_core::{
-    ControllerKind, Plant, PlantModel, Pose, PowerStage, Scenario, SensorConfig, SimConfig, Simulation,
+    ControlTask, ControllerKind, Plant, PlantIo, PlantModel, Pose, PowerStage, Scenario, SensorConfig,
+    SimConfig, Simulation, Watchdog,
 };
 
 #[inline(never)]
 fn measured_step(sim: &mut Simulation) -> f64 {
     sim.step().pose.x
+}
+
+#[inline(never)]
+fn measured_task_step(task: &mut ControlTask<PlantIo>, now_ns: u64) -> bool {
+    task.step(now_ns) == ddwmr_core::runtime::task::Outcome::Ran
 }
 
 #[inline(never)]
@@ -46,6 +53,28 @@ fn main() {
             }
             black_box(acc);
         }
+        "task" => {
+            let cfg = SimConfig {
+                power_stage: stage,
+                sensors,
+                ..SimConfig::paper(ControllerKind::Switched, 50_000.0)
+            };
+            let scenario = Scenario::nominal();
+            let io = PlantIo::new(&cfg, &scenario).expect("valid");
+            let watchdog = Watchdog::new(1_000_000).expect("valid");
+            let mut task =
+                ControlTask::new(&cfg.controller, &scenario.trajectory, watchdog, io).expect("valid");
+            let mut ran = 0u64;
+            for k in 0..100_000 + steps {
+                let now = k * 20_000;
+                if k < 100_000 {
+                    task.step(now);
+                } else {
+                    ran += u64::from(measured_task_step(&mut task, now));
+                }
+            }
+            black_box(ran);
+        }
         "plant" => {
             let mut p = Plant::new(PlantModel::Coupled, Default::default(), 50_000.0, Pose::default())
                 .expect("valid");
@@ -54,6 +83,6 @@ fn main() {
             }
             black_box(p.state());
         }
-        other => panic!("unknown workload {other:?} (switched|average|plant)"),
+        other => panic!("unknown workload {other:?} (switched|average|plant|task)"),
     }
 }
