@@ -255,11 +255,11 @@ impl WheelTables {
                 // At a conduction entry g = ±i starts at exactly 0 with g′ ≥ 0 (0 when entered at
                 // a located instant): search g/τ (g′ > 0) or g/τ² instead, whose first zero is the
                 // current's return to 0.
-                // Elsewhere g starting at exactly 0 is a state on the threshold: crossed at τ = 0
-                // only if g falls from there, so search g/τᵏ, k its leading zeros (the same zeros
-                // on (0, 1]; none if g ≡ 0, e.g. a zero-drop diode at rest). Else a state moving
-                // away from the threshold would turn the diode on and off at τ = 0 until the
-                // event budget ran out.
+                // Elsewhere search g/τᵏ, k its leading zeros: 0 unless g starts at exactly 0, a
+                // state on the threshold, crossed at τ = 0 only if g falls from there (g/τᵏ has
+                // the same zeros on (0, 1]; none if g ≡ 0, e.g. a zero-drop diode at rest). Else
+                // a state moving away from the threshold would turn the diode on and off at
+                // τ = 0 until the event budget ran out.
                 let shift = match (entered, exit) {
                     (true, Exit::DiodeOff | Exit::BodyDiodeOff) => {
                         if buf[1] > 0.0 {
@@ -268,8 +268,7 @@ impl WheelTables {
                             2
                         }
                     }
-                    _ if buf[0] == 0.0 => leading_zeros(buf.get(..len).unwrap_or(&[])),
-                    _ => 0,
+                    _ => leading_zeros(buf.get(..len).unwrap_or(&[])),
                 };
                 // `get`: shift ≤ len always; no slicing panic in the step either way.
                 let l = first_root(buf.get(shift..len).unwrap_or(&[]));
@@ -859,6 +858,34 @@ mod tests {
         // not move) and finds no event.
         let want = WheelStats { located: 10, ..WheelStats::default() };
         assert_eq!(stats, want);
+    }
+
+    #[test]
+    fn the_no_event_bound_counts_the_change_of_every_state() {
+        // Freewheeling with i = I at both ends of a tick in which one state moved by δ (ends
+        // built by hand: the bound is a function of them alone): certified iff I stays above
+        // the dip bound ω_s·|δ|, whichever state moved, in either wheel's lane.
+        let dt = 2e-5;
+        let t = tables(&PowerStage::prototype(), dt);
+        let mut pairs = PairedTopologies::default();
+        pairs.set(0, &t, 28.0);
+        pairs.set(1, &t, 28.0);
+        let dip = t.dip[Exit::DiodeOff as usize];
+        let i0 = 0.25;
+        for j in 0..2 {
+            for s in 0..4 {
+                assert!(dip[s] > 0.0, "{dip:?}");
+                for (share, want) in [(0.5, true), (2.0, false)] {
+                    let x0: [PerWheel; 4] =
+                        core::array::from_fn(|k| PerWheel::splat(if k == 0 { i0 } else { 0.0 }));
+                    let mut x1 = x0;
+                    // Upwards for the current, so that it ends at I or above.
+                    x1[s].0[j] += share * i0 / dip[s];
+                    let got = pairs.certified(j, Topology::Freewheel, &x0, &x1);
+                    assert_eq!(got, want, "wheel {j}, state {s}, dip {share}·I");
+                }
+            }
+        }
     }
 
     #[test]

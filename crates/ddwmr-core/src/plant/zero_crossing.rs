@@ -306,8 +306,9 @@ mod tests {
         // p″ ≈ 20) is −1e-2, −1e-13 or +1e-13: the zero is 0.03 or 1e-7 before the minimum, or
         // there is none. Only a minimum located to better than 1e-7 tells the last two apart.
         // The same with −10 s + 20 s² + 10 s³ (minimum at s ≈ 0.215, where the cubic's share of
-        // p″ differs most from its share at s = 1).
-        for rest in [[0.0, -10.0, 6.0, 2.0], [0.0, -10.0, 20.0, 10.0]] {
+        // p″ differs most from its share at s = 1), and with the first at 100 times the size
+        // (the located instant must not depend on the polynomial's scale).
+        for rest in [[0.0, -10.0, 6.0, 2.0], [0.0, -10.0, 20.0, 10.0], [0.0, -1000.0, 600.0, 200.0]] {
             dips_of(rest);
         }
     }
