@@ -823,6 +823,35 @@ mod tests {
     }
 
     #[test]
+    fn a_truncated_tick_keeps_a_current_that_ends_the_right_way() {
+        // Both events of a diode made unconditional (g ≡ −1), at a state whose conduction
+        // current grows the way its diode conducts (the output pulled through the threshold by
+        // the motor current): the chatter spends the budget, the tick ends truncated in the
+        // conducting topology, and its current, the right way, is kept as it is.
+        let dt = 2e-5;
+        let (t, deg) = on_threshold_tables(dt);
+        let w = Vector2::new(28.0, 1.0);
+        let always = EventFn { c: RowVector4::zeros(), cw: RowVector2::new(0.0, -1.0) };
+        for (x0, on, off, conducting) in [
+            (Vector4::new(0.0, -0.5, 1.0, 0.0), Exit::DiodeOn, Exit::DiodeOff, Topology::Freewheel),
+            (Vector4::new(0.0, 28.75, -1.0, 0.0), Exit::BodyDiodeOn, Exit::BodyDiodeOff, Topology::Reverse),
+        ] {
+            let mut forced = t;
+            forced.exits[on as usize] = always;
+            forced.exits[off as usize] = always;
+            let mut stats = WheelStats::default();
+            let mut x = x0;
+            forced.step(deg, dt, &mut x, 0.0, 28.0, &mut stats);
+            let want = WheelStats { blocking: 1, unblocking: 2, located: 1, degenerate: 0, truncated: 1 };
+            assert_eq!(stats, want, "{conducting:?}");
+            let mut y = x0;
+            t.topo[conducting as usize].disc.step(&mut y, &w);
+            let right_way = if conducting == Topology::Freewheel { y[0] > 0.0 } else { y[0] < 0.0 };
+            assert!(right_way && (x - y).abs().max() < 1e-13, "{x} {y}");
+        }
+    }
+
+    #[test]
     fn a_state_on_a_threshold_moving_into_it_turns_the_diode_on_at_once() {
         // The same threshold, the output falling through it (a motor current of 1 A discharges C
         // faster than the load charges it): the diode turns on at τ = 0 and conducts all tick.
