@@ -790,33 +790,45 @@ mod tests {
         }
     }
 
+    /// One switch-off tick from `x0` of the threshold tests' stage with the event functions of
+    /// `forced` made unconditional (g ≡ −1), which must chatter: three events at τ = 0, the
+    /// fourth not located, the tick truncated. Returns the state after it and the exact tick of
+    /// `conducting` from `x0`.
+    fn forced_chatter(
+        x0: Vector4<f64>,
+        forced: &[Exit],
+        conducting: Topology,
+    ) -> (Vector4<f64>, Vector4<f64>) {
+        let dt = 2e-5;
+        let (t, deg) = on_threshold_tables(dt);
+        let mut f = t;
+        for &exit in forced {
+            f.exits[exit as usize] = EventFn { c: RowVector4::zeros(), cw: RowVector2::new(0.0, -1.0) };
+        }
+        let mut stats = WheelStats::default();
+        let mut x = x0;
+        f.step(deg, dt, &mut x, 0.0, 28.0, &mut stats);
+        let want = WheelStats { blocking: 1, unblocking: 2, located: 1, degenerate: 0, truncated: 1 };
+        assert_eq!(stats, want, "{conducting:?}");
+        let mut y = x0;
+        t.topo[conducting as usize].disc.step(&mut y, &Vector2::new(28.0, 1.0));
+        (x, y)
+    }
+
     #[test]
     fn the_event_budget_holds_against_event_functions_that_contradict_the_dynamics() {
         // Bounded work whatever the event functions say: the diode's turn-on made unconditional
-        // (g ≡ −1) at a state whose conduction current would flow the wrong way (the threshold
-        // states above). It turns on at τ = 0, its current turns it off at τ = 0, and so on; the
-        // fourth event is not located: the tick ends in the topology reached, counted, the
-        // current clamped to its diode's direction.
-        let dt = 2e-5;
-        let (t, deg) = on_threshold_tables(dt);
-        let w = Vector2::new(28.0, 1.0);
-        let always = EventFn { c: RowVector4::zeros(), cw: RowVector2::new(0.0, -1.0) };
+        // at a state whose conduction current would flow the wrong way (the threshold states
+        // above). It turns on at τ = 0, its current turns it off at τ = 0, and so on; the tick
+        // ends in the topology reached, counted, the current clamped to its diode's direction.
         for (x0, exit, conducting) in [
             (Vector4::new(0.0, -0.5, 0.0, 0.0), Exit::DiodeOn, Topology::Freewheel),
             (Vector4::new(0.0, 28.75, 0.0, 0.0), Exit::BodyDiodeOn, Topology::Reverse),
         ] {
-            let mut forced = t;
-            forced.exits[exit as usize] = always;
-            let mut stats = WheelStats::default();
-            let mut x = x0;
-            forced.step(deg, dt, &mut x, 0.0, 28.0, &mut stats);
-            let want = WheelStats { blocking: 1, unblocking: 2, located: 1, degenerate: 0, truncated: 1 };
-            assert_eq!(stats, want, "{conducting:?}");
+            let (x, y) = forced_chatter(x0, &[exit], conducting);
             assert_eq!(x[0], 0.0);
             // The rest is the conducting topology's tick (its series to rounding), whose current
             // ends the wrong way (hence the clamp).
-            let mut y = x0;
-            t.topo[conducting as usize].disc.step(&mut y, &w);
             let wrong_way = if conducting == Topology::Freewheel { y[0] < 0.0 } else { y[0] > 0.0 };
             assert!(wrong_way && (x - y).remove_row(0).abs().max() < 1e-13, "{x} {y}");
         }
@@ -824,28 +836,15 @@ mod tests {
 
     #[test]
     fn a_truncated_tick_keeps_a_current_that_ends_the_right_way() {
-        // Both events of a diode made unconditional (g ≡ −1), at a state whose conduction
-        // current grows the way its diode conducts (the output pulled through the threshold by
-        // the motor current): the chatter spends the budget, the tick ends truncated in the
-        // conducting topology, and its current, the right way, is kept as it is.
-        let dt = 2e-5;
-        let (t, deg) = on_threshold_tables(dt);
-        let w = Vector2::new(28.0, 1.0);
-        let always = EventFn { c: RowVector4::zeros(), cw: RowVector2::new(0.0, -1.0) };
+        // Both events of a diode made unconditional, at a state whose conduction current grows
+        // the way its diode conducts (the output pulled through the threshold by the motor
+        // current): the tick ends truncated in the conducting topology, and its current, the
+        // right way, is kept as it is.
         for (x0, on, off, conducting) in [
             (Vector4::new(0.0, -0.5, 1.0, 0.0), Exit::DiodeOn, Exit::DiodeOff, Topology::Freewheel),
             (Vector4::new(0.0, 28.75, -1.0, 0.0), Exit::BodyDiodeOn, Exit::BodyDiodeOff, Topology::Reverse),
         ] {
-            let mut forced = t;
-            forced.exits[on as usize] = always;
-            forced.exits[off as usize] = always;
-            let mut stats = WheelStats::default();
-            let mut x = x0;
-            forced.step(deg, dt, &mut x, 0.0, 28.0, &mut stats);
-            let want = WheelStats { blocking: 1, unblocking: 2, located: 1, degenerate: 0, truncated: 1 };
-            assert_eq!(stats, want, "{conducting:?}");
-            let mut y = x0;
-            t.topo[conducting as usize].disc.step(&mut y, &w);
+            let (x, y) = forced_chatter(x0, &[on, off], conducting);
             let right_way = if conducting == Topology::Freewheel { y[0] > 0.0 } else { y[0] < 0.0 };
             assert!(right_way && (x - y).abs().max() < 1e-13, "{x} {y}");
         }
