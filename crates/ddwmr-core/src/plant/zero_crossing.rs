@@ -322,10 +322,11 @@ mod tests {
             if depth > 0.0 {
                 let want = bisect(|s| poly(&b, s), 0.0, s_m);
                 let s = l.s.unwrap();
-                // To rounding: p is evaluated to a few ulps of Σ|b_k|, which moves a zero by that
-                // over |p′| there (2e-6 at the 1e-13 dip: 1e-8 of the segment, not 1e-14).
+                // To rounding. At the near-double zero that is what its conditioning allows: p is
+                // evaluated to a few ulps of Σ|b_k|, which moves a zero by that over |p′| there
+                // (2e-6 at the 1e-13 dip: 2e-8 of the segment).
                 let sum: f64 = b.iter().map(|c| c.abs()).sum();
-                let tol = 1e-14_f64.max(8.0 * f64::EPSILON * sum / slope(&b, want).abs());
+                let tol = if depth > 1e-6 { 1e-14 } else { 8.0 * f64::EPSILON * sum / slope(&b, want).abs() };
                 assert!(s < s_m);
                 assert!((s - want).abs() <= tol, "{depth}: {s} {want} {s_m}");
             } else {
